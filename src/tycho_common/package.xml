@@ -1,0 +1,11 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>tycho_common</name>
+  <version>0.1.0</version>
+  <description>Shared helpers of the Tycho nodes: parameter declarations, atomic files, odometry messages.</description>
+  <maintainer email="tycho@example.org">Tycho maintainers</maintainer>
+  <license>MIT</license>
+  <buildtool_depend>catkin</buildtool_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+</package>

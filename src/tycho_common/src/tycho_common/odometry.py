@@ -1,0 +1,35 @@
+"""nav_msgs/Odometry messages of planar poses: the one builder used by the transformer, the fusion
+and the simulator's ground truth, and the matching reader."""
+import math
+
+from nav_msgs.msg import Odometry
+
+
+def planar_odometry(stamp, frame_id, child_frame_id, x, y, yaw, pose_covariance=None,
+                    twist=None, twist_covariance=None):
+    """Odometry at (x, y, z = 0) with heading `yaw` (rad).
+
+    pose_covariance / twist_covariance: 36 numbers (row-major x y z roll pitch yaw); twist:
+    (vx, vy, vyaw) in the child frame.
+    """
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.pose.pose.position.x = x
+    msg.pose.pose.position.y = y
+    msg.pose.pose.orientation.z = math.sin(yaw / 2.0)
+    msg.pose.pose.orientation.w = math.cos(yaw / 2.0)
+    if pose_covariance is not None:
+        msg.pose.covariance = list(pose_covariance)
+    if twist is not None:
+        msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.angular.z = twist
+    if twist_covariance is not None:
+        msg.twist.covariance = list(twist_covariance)
+    return msg
+
+
+def yaw_of(quaternion):
+    """Heading (rad, in (−π, π]) of a geometry_msgs/Quaternion (ZYX Euler yaw)."""
+    q = quaternion
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))

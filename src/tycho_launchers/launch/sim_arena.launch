@@ -1,0 +1,26 @@
+<launch>
+  <!-- The simulated arena in place of the three real cameras: images and camera_info on
+       /camera_<i>/camera/{image_rect_color,camera_info} (the names the real drivers and image_proc
+       give), ground truth on /sim/epuck_<j>/ground_truth. -->
+  <arg name="scenario" default="robots" doc="robots | static | calibration_board | dictionary"/>
+  <arg name="robot_count" default="20" doc="number of e-pucks (robots, static)"/>
+  <arg name="robot_ids" default="[]" doc="tag IDs of the e-pucks, e.g. [3, 5, 8]; [] means 0 … robot_count − 1"/>
+  <arg name="seed" default="0" doc="seed of placement, motion and noise"/>
+  <arg name="rate" default="15" doc="frames per second (simulated time)"/>
+  <arg name="realism" default="default" doc="image effects: default | clean"/>
+  <arg name="real_time_factor" default="1.0" doc="below 1 runs slower than real time (use with use_sim_time)"/>
+  <arg name="use_sim_time" default="false" doc="publish /clock and stamp with simulated time"/>
+  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world"/>
+
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <node pkg="tycho_sim" type="arena" name="sim_arena" output="screen" required="true">
+    <param name="scenario" value="$(arg scenario)"/>
+    <param name="robot_count" value="$(arg robot_count)"/>
+    <rosparam param="robot_ids" subst_value="true">$(arg robot_ids)</rosparam>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="rate" value="$(arg rate)"/>
+    <param name="realism" value="$(arg realism)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <rosparam param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
+  </node>
+</launch>

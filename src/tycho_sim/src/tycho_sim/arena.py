@@ -1,0 +1,73 @@
+"""The simulated arena as one object: camera layout, scene, renderers and ground truth."""
+import math
+import os
+
+import numpy as np
+import yaml
+
+from tycho_common.paths import package_dir
+from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
+from tycho_sim.render import PRESETS, CameraRenderer
+from tycho_sim.world import TAG_HEIGHT, build_scene
+
+CONFIG_DIR = os.path.join(package_dir('tycho_sim', __file__), 'config')
+DEFAULT_LAYOUT = os.path.join(CONFIG_DIR, 'arena.yaml')
+
+
+def load_layout(path=DEFAULT_LAYOUT, resolution=None):
+    """(area_size, [Camera]) from an arena layout YAML; camera_info files are relative to it.
+
+    resolution: optional (width, height) of the simulated images (same aspect ratio as calibrated).
+    """
+    with open(path) as stream:
+        doc = yaml.safe_load(stream)
+    cameras = []
+    for entry in doc['cameras']:
+        info = load_camera_info(os.path.join(os.path.dirname(path), entry['calibration']))
+        if resolution is not None:
+            info = scaled_camera_info(info, *resolution)
+        cameras.append(Camera(entry['name'], info, entry['position'], entry['yaw']))
+    return tuple(float(v) for v in doc['area_size']), cameras
+
+
+def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
+    """The exact transformer parameters (x_offset, y_offset, angular_offset, scale_factor) that map
+    `camera`'s pixels to the arena frame at tag height, in the transformer's convention."""
+    affine = camera.world_to_pixel_affine(TAG_HEIGHT)
+    ox, oy, oyaw = arena_origin
+    c, s = math.cos(oyaw), math.sin(oyaw)
+    flip = np.diag([-1.0, 1.0])
+    # (−u, v) = flip · A · (origin + R(oyaw) · arena_xy) = offset + (1 / scale) · R(angle) · arena_xy
+    linear = flip @ affine[:, :2] @ np.array([[c, -s], [s, c]])
+    offset = flip @ (affine[:, :2] @ (ox, oy) + affine[:, 2])
+    return {'x_offset': float(offset[0]), 'y_offset': float(offset[1]),
+            'angular_offset': math.atan2(linear[1, 0], linear[0, 0]),
+            'scale_factor': 1.0 / math.hypot(linear[0, 0], linear[1, 0])}
+
+
+class Arena(object):
+    """Scene + cameras + renderers. `step()` advances by `dt`, `render()` films all cameras."""
+
+    def __init__(self, scenario='robots', robot_ids=tuple(range(20)), seed=0, realism='default',
+                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0)):
+        if isinstance(realism, str):
+            if realism not in PRESETS:
+                raise ValueError('unknown realism preset %r (one of %s)' % (realism, ', '.join(PRESETS)))
+            realism = PRESETS[realism]
+        self.area_size, self.cameras = load_layout(layout_path, resolution)
+        self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
+        self.renderers = [CameraRenderer(cam, realism, seed * 1000 + i) for i, cam in enumerate(self.cameras)]
+
+    @property
+    def time(self):
+        return self.scene.time
+
+    def step(self, dt):
+        self.scene.step(dt)
+
+    def render(self):
+        """One bgr8 image per camera, in camera order."""
+        return [renderer.render(self.scene) for renderer in self.renderers]
+
+    def ground_truth(self):
+        return self.scene.ground_truth(self.cameras)

@@ -1,0 +1,63 @@
+"""The simulator node's parameters, declared once, and the Arena they describe."""
+from tycho_common.params import Param, non_negative, one_of, positive
+from tycho_sim.arena import DEFAULT_LAYOUT, Arena
+from tycho_sim.render import PRESETS
+from tycho_sim.world import SCENARIOS
+
+
+def _pose(value):
+    ok = len(value) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    return None if ok else 'must be [x, y, yaw] (metres, metres, radians)'
+
+
+def _ids(value):
+    ok = all(isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 50 for v in value)
+    if not ok or len(set(value)) != len(value):
+        return 'must be distinct tag IDs of DICT_4X4_50 (0 … 49)'
+    return None
+
+
+def _resolution(value):
+    ok = len(value) == 2 and all(isinstance(v, int) and v > 0 for v in value)
+    return None if ok or value == [] else 'must be [width, height] in pixels, or [] for the calibrated size'
+
+
+SIM_PARAMS = (
+    Param('scenario', 'robots', str, 'what is filmed: ' + ' | '.join(SCENARIOS), one_of(*SCENARIOS)),
+    Param('robot_count', 20, int, 'number of e-pucks (robots and static scenarios)', non_negative),
+    Param('robot_ids', [], list, 'tag IDs of the e-pucks; [] means 0 … robot_count − 1', _ids),
+    Param('seed', 0, int, 'seed of every random choice (placement, motion, noise)', non_negative),
+    Param('rate', 15.0, float, 'frames per second of simulated time', positive),
+    Param('real_time_factor', 1.0, float, 'simulated seconds per wall-clock second (< 1: slower than '
+          'real time; stamps follow /clock only with use_sim_time)', positive),
+    Param('realism', 'default', str, 'image effects preset: ' + ' | '.join(PRESETS), one_of(*PRESETS)),
+    Param('defocus_sigma', -1.0, float, 'override of the preset: Gaussian defocus, px (< 0: preset)'),
+    Param('exposure', -1.0, float, 'override of the preset: exposure time for motion blur, s (< 0: preset)'),
+    Param('noise_sigma', -1.0, float, 'override of the preset: sensor noise, grey levels (< 0: preset)'),
+    Param('light_falloff', -1.0, float, 'override of the preset: darkening towards the corners (< 0: preset)'),
+    Param('tiled_floor', 'preset', str, 'override of the preset: true | false | preset',
+          one_of('true', 'false', 'preset')),
+    Param('resolution', [], list, '[width, height] of the images; [] for the calibrated 1620 × 1220',
+          _resolution),
+    Param('arena_origin', [0.0, 0.0, 0.0], list, 'pose [x, y, yaw] in the world of the calibration '
+          'board, i.e. of the arena frame in which ground truth is given', _pose),
+    Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+)
+
+
+def realism_from(values):
+    preset = PRESETS[values['realism']]
+    changes = {name: values[name] for name in ('defocus_sigma', 'exposure', 'noise_sigma', 'light_falloff')
+               if values[name] >= 0}
+    if values['tiled_floor'] != 'preset':
+        changes['tiled_floor'] = values['tiled_floor'] == 'true'
+    return preset._replace(**changes)
+
+
+def arena_from(values):
+    """The Arena described by validated SIM_PARAMS values."""
+    ids = values['robot_ids'] or list(range(values['robot_count']))
+    return Arena(scenario=values['scenario'], robot_ids=ids, seed=values['seed'],
+                 realism=realism_from(values), layout_path=values['layout'],
+                 resolution=tuple(values['resolution']) or None,
+                 arena_origin=tuple(values['arena_origin']))

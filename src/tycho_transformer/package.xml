@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>tycho_transformer</name>
+  <version>0.1.0</version>
+  <description>Pixels to arena metres per camera (nav_msgs/Odometry per tag), and its calibration.</description>
+  <maintainer email="tycho@example.org">Tycho maintainers</maintainer>
+  <license>MIT</license>
+  <buildtool_depend>catkin</buildtool_depend>
+  <exec_depend>tycho_common</exec_depend>
+  <exec_depend>tycho_tracker</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+</package>

@@ -1,0 +1,23 @@
+"""The transformer calibration board (spec §3.2): nine tags, one at the centre, eight on a circle.
+
+The board defines the arena frame: origin at the centre tag, +x towards tag 17, +y towards tag 23,
+z up. The eight outer tags sit `GRID_DIM` from the centre (diagonal ones too), anticlockwise every 45°
+starting on +x. The board stands on a 14 cm column, at e-puck tag height.
+"""
+import math
+
+#: Centre tag first, then the outer tags anticlockwise from +x (0°, 45°, …, 315°).
+CALIBRATION_TAG_IDS = (38, 17, 37, 23, 31, 40, 22, 10, 45)
+CENTRE_TAG_ID = CALIBRATION_TAG_IDS[0]
+OUTER_TAG_IDS = CALIBRATION_TAG_IDS[1:]
+#: Distance from the centre tag to each outer tag, metres.
+GRID_DIM = 0.15
+
+
+def board_tag_positions(grid_dim=GRID_DIM):
+    """{tag id: (x, y)} of the board's tags in the arena frame, metres."""
+    positions = {CENTRE_TAG_ID: (0.0, 0.0)}
+    for k, tag_id in enumerate(OUTER_TAG_IDS):
+        angle = k * math.pi / 4
+        positions[tag_id] = (grid_dim * math.cos(angle), grid_dim * math.sin(angle))
+    return positions

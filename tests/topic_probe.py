@@ -1,0 +1,56 @@
+"""Test helper: records messages of several topics from the test process (a rospy node)."""
+import threading
+import time
+
+BIG_BUFFER = 64 * 1024 * 1024   # above one 1620 × 1220 bgr8 image
+
+
+class TopicRecorder(object):
+    """Subscribes to {topic: message class} and keeps every message received, per topic."""
+
+    def __init__(self, rospy, topics):
+        self.rospy = rospy
+        self.lock = threading.Lock()
+        self.messages = {topic: [] for topic in topics}
+        self.subscribers = [rospy.Subscriber(topic, kind, self._store, callback_args=topic,
+                                             queue_size=50, buff_size=BIG_BUFFER)
+                            for topic, kind in topics.items()]
+
+    def _store(self, msg, topic):
+        with self.lock:
+            self.messages[topic].append(msg)
+
+    def wait_for_all(self, timeout):
+        """Until every topic has a message (AssertionError naming the silent ones after `timeout`)."""
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            with self.lock:
+                silent = [t for t, msgs in self.messages.items() if not msgs]
+            if not silent:
+                return
+            time.sleep(0.1)
+        raise AssertionError('no message within %g s on: %s' % (timeout, ', '.join(sorted(silent))))
+
+    def wait_until(self, predicate, timeout, what):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            with self.lock:
+                if predicate(self.messages):
+                    return
+            time.sleep(0.1)
+        raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+
+    def clear(self):
+        with self.lock:
+            for msgs in self.messages.values():
+                del msgs[:]
+
+    def snapshot(self):
+        with self.lock:
+            return {t: list(m) for t, m in self.messages.items()}
+
+    def stop(self):
+        """Unsubscribes; returns {topic: [messages]}."""
+        for subscriber in self.subscribers:
+            subscriber.unregister()
+        return self.snapshot()

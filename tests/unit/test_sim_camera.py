@@ -1,0 +1,102 @@
+"""Projection of arena points to pixels and back, and camera_info files."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from tycho_sim.arena import CONFIG_DIR, load_layout, transformer_calibration_for
+from tycho_sim.camera import (Camera, CalibrationFileError, camera_info_yaml, load_camera_info,
+                              scaled_camera_info)
+
+
+def make_camera(yaw=0.0, position=(0.2, -0.1, 3.0), focal=1000.0):
+    info = {'camera_name': 'c', 'width': 1620, 'height': 1220, 'distortion_model': 'plumb_bob',
+            'D': [0.0] * 5, 'K': [focal, 0, 800.0, 0, focal, 600.0, 0, 0, 1], 'R': [1, 0, 0, 0, 1, 0, 0, 0, 1],
+            'P': [focal, 0, 800.0, 0, 0, focal, 600.0, 0, 0, 0, 1, 0]}
+    return Camera('c', info, position, yaw)
+
+
+def test_point_below_the_camera_is_at_the_principal_point():
+    cam = make_camera()
+    assert np.allclose(cam.project([0.2, -0.1, 0.14]), [800.0, 600.0])
+
+
+def test_known_points_project_where_a_pinhole_puts_them():
+    cam = make_camera(yaw=0.0)
+    # 0.5 m along world +x at depth 2.86 m: image x grows; world +y is image up (y decreases).
+    assert np.allclose(cam.project([0.7, -0.1, 0.14]), [800.0 + 1000.0 * 0.5 / 2.86, 600.0])
+    assert np.allclose(cam.project([0.2, 0.4, 0.14]), [800.0, 600.0 - 1000.0 * 0.5 / 2.86])
+    rotated = make_camera(yaw=math.pi / 2)
+    # With the image x axis along world +y, a point on world +y is to the right.
+    assert np.allclose(rotated.project([0.2, 0.4, 0.14]), [800.0 + 1000.0 * 0.5 / 2.86, 600.0])
+
+
+@pytest.mark.parametrize('yaw', [-3.0, -1.2, 0.0, 0.4, 1.5708, 2.9])
+def test_project_then_unproject_returns_the_point(yaw):
+    cam = make_camera(yaw=yaw)
+    points = np.random.default_rng(1).uniform(-1.5, 1.5, (50, 3))
+    points[:, 2] = 0.14
+    assert np.allclose(cam.unproject(cam.project(points), 0.14), points, atol=1e-9)
+
+
+def test_affine_map_equals_projection_on_the_tag_plane():
+    cam = make_camera(yaw=0.7)
+    affine = cam.world_to_pixel_affine(0.14)
+    points = np.array([[0.3, 0.2, 0.14], [-1.2, 0.9, 0.14]])
+    assert np.allclose(points[:, :2] @ affine[:, :2].T + affine[:, 2], cam.project(points))
+    assert cam.metres_per_pixel(0.14) == pytest.approx(2.86 / 1000.0)
+
+
+def test_camera_info_yaml_round_trip(tmp_path):
+    info = load_camera_info(os.path.join(CONFIG_DIR, 'camera_2_calibration.yaml'))
+    path = tmp_path / 'cam.yaml'
+    path.write_text(camera_info_yaml(info))
+    assert load_camera_info(str(path)) == info
+
+
+def test_broken_camera_info_names_the_file(tmp_path):
+    path = tmp_path / 'broken.yaml'
+    path.write_text('image_width: 10\n')
+    with pytest.raises(CalibrationFileError, match='broken.yaml'):
+        load_camera_info(str(path))
+
+
+def test_scaled_camera_keeps_the_same_view():
+    info = load_camera_info(os.path.join(CONFIG_DIR, 'camera_0_calibration.yaml'))
+    full = Camera('a', info, (0, 0, 2.5), 0.3)
+    half = Camera('b', scaled_camera_info(info, 810, 610), (0, 0, 2.5), 0.3)
+    point = [0.4, -0.3, 0.14]
+    assert np.allclose((full.project(point) + 0.5) / 2 - 0.5, half.project(point))
+    with pytest.raises(ValueError):
+        scaled_camera_info(info, 800, 800)
+
+
+def test_layout_every_area_point_is_seen_by_two_cameras():
+    area, cameras = load_layout()
+    assert area == (3.0, 3.0)
+    xs = np.linspace(-1.5, 1.5, 31)
+    for x in xs:
+        for y in xs:
+            seen = sum(cam.sees(cam.project([x, y, 0.14])) for cam in cameras)
+            assert seen >= 2, (x, y)
+    central = cameras[2]
+    corners = [[sx * 1.5, sy * 1.5, 0.14] for sx in (-1, 1) for sy in (-1, 1)]
+    assert central.sees(central.project(corners))
+
+
+def test_transformer_calibration_of_a_camera_maps_pixels_to_the_arena():
+    _, cameras = load_layout()
+    origin = (0.05, -0.03, 0.2)
+    for cam in cameras:
+        cal = transformer_calibration_for(cam, origin)
+        arena_xy = np.array([0.3, -0.2])
+        c, s = math.cos(origin[2]), math.sin(origin[2])
+        world = np.array(origin[:2]) + np.array([[c, -s], [s, c]]) @ arena_xy
+        u, v = cam.project([world[0], world[1], 0.14])
+        # The transformer's formula (spec §3.1).
+        a = (-u - cal['x_offset']) * cal['scale_factor']
+        b = (v - cal['y_offset']) * cal['scale_factor']
+        theta = cal['angular_offset']
+        got = (a * math.cos(theta) + b * math.sin(theta), -a * math.sin(theta) + b * math.cos(theta))
+        assert np.allclose(got, arena_xy, atol=1e-9)

@@ -1,0 +1,68 @@
+"""The rendered tags are where the simulator says: OpenCV finds every one (clean preset) at its true
+corners."""
+import numpy as np
+import pytest
+
+from tycho_sim.arena import Arena
+from tycho_sim.world import MARKER_SIZE, TAG_SIZE
+from tycho_tracker.aruco import MarkerDetector, detector_parameter_names
+
+# Settings that let OpenCV resolve 16 px markers precisely (the tracker's defaults are the original's):
+# small markers at 45° have fewer contour points than minMarkerPerimeterRate 0.03 allows, and
+# sub-pixel refinement needs a window that stays inside the 2 px white margin.
+PRECISE = {'minMarkerPerimeterRate': 0.015, 'perspectiveRemovePixelPerCell': 8,
+           'cornerRefinementWinSize': 2}
+if 'relativeCornerRefinmentWinSize' in detector_parameter_names():
+    PRECISE['relativeCornerRefinmentWinSize'] = 1.0
+
+
+def whole_tag_inside(camera, marker_corners):
+    centre = marker_corners.mean(axis=0)
+    tag_corners = centre + (marker_corners - centre) * (TAG_SIZE / MARKER_SIZE)
+    return camera.sees(tag_corners)
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
+    arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean')
+    detector = MarkerDetector(parameter_overrides=PRECISE)
+    checked = 0
+    for _ in range(2):
+        arena.step(1.1)
+        frames, truths = arena.render(), arena.ground_truth()
+        for camera, frame in zip(arena.cameras, frames):
+            ids, corners = detector.detect(frame)
+            found = dict(zip(ids.tolist(), corners))
+            assert set(found) <= {t.tag_id for t in truths}
+            for truth in truths:
+                true_corners = truth.corners.get(camera.name)
+                if true_corners is None or not whole_tag_inside(camera, true_corners):
+                    continue
+                assert truth.tag_id in found, (camera.name, truth.tag_id)
+                error = np.hypot(*(found[truth.tag_id] - true_corners).T)
+                assert error.max() < 0.5, (camera.name, truth.tag_id, error)
+                checked += 1
+    assert checked > 150
+
+
+def test_default_preset_misses_some_tags_but_finds_most():
+    arena = Arena(scenario='robots', robot_ids=range(20), seed=3, realism='default')
+    detector = MarkerDetector()
+    visible = detected = 0
+    for _ in range(5):
+        arena.step(0.7)
+        frames, truths = arena.render(), arena.ground_truth()
+        for camera, frame in zip(arena.cameras, frames):
+            ids, _ = detector.detect(frame)
+            seen = {t.tag_id for t in truths if camera.name in t.corners}
+            visible += len(seen)
+            detected += len(seen & set(ids.tolist()))
+    assert 0.5 < detected / float(visible) < 1.0
+
+
+def test_same_seed_same_frames():
+    a, b = (Arena(robot_ids=range(5), seed=4) for _ in range(2))
+    for arena in (a, b):
+        arena.step(0.5)
+    for fa, fb in zip(a.render(), b.render()):
+        assert np.array_equal(fa, fb)

@@ -1,0 +1,47 @@
+"""Robots walk without overlapping or leaving the area; scenarios put the right tags in place."""
+import math
+
+import numpy as np
+
+from tycho_sim.world import EPUCK_RADIUS, MAX_SPEED, ROBOT_CLEARANCE, build_scene
+from tycho_transformer.board import CALIBRATION_TAG_IDS, GRID_DIM
+
+
+def test_random_walk_stays_inside_apart_and_below_top_speed():
+    scene = build_scene('robots', (3.0, 3.0), list(range(50)), seed=2)
+    dt = 1 / 15.0
+    moved = 0.0
+    for _ in range(900):
+        before = np.array([[b.x, b.y] for b in scene.bodies])
+        scene.step(dt)
+        after = np.array([[b.x, b.y] for b in scene.bodies])
+        assert np.all(np.abs(after) <= 1.5 - EPUCK_RADIUS + 1e-12)
+        distances = np.hypot(*(after[:, None, :] - after[None, :, :]).transpose(2, 0, 1))
+        np.fill_diagonal(distances, np.inf)
+        assert distances.min() >= 2 * EPUCK_RADIUS + ROBOT_CLEARANCE - 1e-12
+        step = np.hypot(*(after - before).T)
+        assert step.max() <= MAX_SPEED * dt + 1e-12
+        moved += step.sum()
+    assert moved > 50 * 0.03 * 60   # they really move (≥ 3 cm/s on average)
+
+
+def test_ground_truth_is_in_the_board_frame():
+    origin = (0.1, -0.05, 0.3)
+    scene = build_scene('calibration_board', (3.0, 3.0), arena_origin=origin)
+    truths = {t.tag_id: t for t in scene.ground_truth([])}
+    assert sorted(truths) == sorted(CALIBRATION_TAG_IDS)
+    assert math.hypot(truths[38].x, truths[38].y) < 1e-12
+    assert np.allclose([truths[17].x, truths[17].y], [GRID_DIM, 0.0])
+    assert np.allclose([truths[23].x, truths[23].y], [0.0, GRID_DIM])
+    assert all(abs(t.yaw) < 1e-12 for t in truths.values())
+
+
+def test_dictionary_sheet_carries_all_fifty_tags_and_moves_slowly():
+    scene = build_scene('dictionary', (3.0, 3.0))
+    assert sorted(t.tag_id for t in scene.ground_truth([])) == list(range(50))
+    speeds = []
+    for _ in range(600):
+        scene.step(1 / 15.0)
+        body = scene.bodies[0]
+        speeds.append(math.hypot(body.vx, body.vy))
+    assert 0.02 < max(speeds) <= MAX_SPEED

@@ -4,3 +4,6 @@ project(tycho_tracker)
 find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
+
+catkin_install_python(PROGRAMS nodes/tracker
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -19,6 +19,15 @@ TYCHO_DETECTOR_PARAMETERS = {
     'cornerRefinementMethod': 'CORNER_REFINE_SUBPIX',
 }
 
+#: Fields that only some OpenCV versions have: set where they exist, ignored (and reported) elsewhere,
+#: so that one configuration serves OpenCV 4.2 to 4.11.
+VERSION_SPECIFIC_FIELDS = ('relativeCornerRefinmentWinSize', 'useAruco3Detection',
+                           'minSideLengthCanonicalImg', 'minMarkerLengthRatioOriginalImg',
+                           'minGroupDistance', 'detectInvertedMarker', 'aprilTagQuadDecimate',
+                           'aprilTagQuadSigma', 'aprilTagMinClusterPixels', 'aprilTagMaxNmaxima',
+                           'aprilTagCriticalRad', 'aprilTagMaxLineFitMse', 'aprilTagMinWhiteBlackDiff',
+                           'aprilTagDeglitch')
+
 _NEW_API = hasattr(cv2.aruco, 'ArucoDetector')
 
 
@@ -53,18 +62,24 @@ def detector_parameter_names():
     return sorted(n for n in dir(params) if not n.startswith('_') and not callable(getattr(params, n)))
 
 
-def make_detector_parameters(overrides=None):
+def make_detector_parameters(overrides=None, ignored=None):
     """OpenCV DetectorParameters: Tycho's defaults, then `overrides` (name → value).
 
     `cornerRefinementMethod` may be given as a name ('CORNER_REFINE_SUBPIX') or as OpenCV's number.
-    Raises ValueError naming the field for an unknown field or a value of the wrong type.
+    A VERSION_SPECIFIC_FIELDS entry this OpenCV lacks is skipped and its name appended to `ignored`
+    (a list), if given. Raises ValueError naming the field for an unknown field or a value of the
+    wrong type.
     """
     values = dict(TYCHO_DETECTOR_PARAMETERS)
     values.update(overrides or {})
     params = _new_parameters()
     for name, value in values.items():
         if name.startswith('_') or not hasattr(params, name) or callable(getattr(params, name)):
-            raise ValueError('unknown ArUco detector parameter %r' % name)
+            if name in VERSION_SPECIFIC_FIELDS:
+                if ignored is not None:
+                    ignored.append(name)
+                continue
+            raise ValueError('unknown ArUco detector parameter %r (OpenCV %s)' % (name, cv2.__version__))
         if name == 'cornerRefinementMethod' and isinstance(value, str):
             code = getattr(cv2.aruco, value, None)
             if not value.startswith('CORNER_REFINE_') or not isinstance(code, int):
@@ -97,7 +112,8 @@ class MarkerDetector(object):
     def __init__(self, dictionary_name=DEFAULT_DICTIONARY, parameter_overrides=None):
         self.dictionary = get_dictionary(dictionary_name)
         self.size = dictionary_size(self.dictionary)
-        self.parameters = make_detector_parameters(parameter_overrides)
+        self.ignored_parameters = []
+        self.parameters = make_detector_parameters(parameter_overrides, self.ignored_parameters)
         if _NEW_API:
             self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.parameters)
 

@@ -1,0 +1,90 @@
+"""What the transformer computes: tag poses in the arena frame from pixel corners (spec §3.1).
+
+Per corner (u, v): flip x (u' = −u, a rotation of π about the camera's y axis, so that z points up
+like the arena's), translate by the calibration offsets, scale to metres, rotate by −angular_offset.
+A tag's position is the mean of its four corners; its yaw is the direction of its corner 0 → corner 1
+edge (the printed top edge). `top_edge` computes it from those two corners, as the original did;
+`square_fit` from all four edges of the square (the same direction for a perfect square, with half the
+noise: corners come rounded to whole pixels, and a 16 px edge then gives about 1.5° of yaw noise).
+"""
+import collections
+import math
+
+import numpy as np
+
+Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
+Calibration.__doc__ = """Transformer calibration: x_offset, y_offset (px, x-negated image frame),
+angular_offset (rad), scale_factor (m/px at tag height)."""
+CALIBRATION_KEYS = Calibration._fields
+
+#: Pose covariance of every measurement (6 × 6 row-major, x y z roll pitch yaw): the original's 1e-6
+#: on x, y and yaw, zero elsewhere.
+POSE_COVARIANCE = tuple(1e-6 if i in (0, 7, 35) else 0.0 for i in range(36))
+
+TagPose = collections.namedtuple('TagPose', 'tag_id x y yaw')
+YAW_ESTIMATES = ('top_edge', 'square_fit')
+
+
+def arena_from_pixels(pixels, calibration):
+    """Arena coordinates (…, 2) of image points (…, 2)."""
+    pixels = np.asarray(pixels, np.float64)
+    a = (-pixels[..., 0] - calibration.x_offset) * calibration.scale_factor
+    b = (pixels[..., 1] - calibration.y_offset) * calibration.scale_factor
+    c, s = math.cos(calibration.angular_offset), math.sin(calibration.angular_offset)
+    return np.stack([a * c + b * s, -a * s + b * c], axis=-1)
+
+
+def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
+    """[TagPose] of markers `ids` with pixel `corners` (n, 4, 2), in the arena frame."""
+    arena = arena_from_pixels(corners, calibration)
+    centres = arena.mean(axis=1)
+    c0, c1, c2, c3 = (arena[:, k] for k in range(4))
+    direction = c1 - c0
+    if yaw_estimate == 'square_fit':
+        # The bottom edge points along the tag's x axis too; the two side edges, turned by −90°, too.
+        side = (c1 - c2) + (c0 - c3)
+        direction = direction + (c2 - c3) + np.stack([side[:, 1], -side[:, 0]], axis=-1)
+    yaws = np.arctan2(direction[:, 1], direction[:, 0])
+    return [TagPose(int(i), float(x), float(y), float(yaw))
+            for i, (x, y), yaw in zip(ids, centres, yaws)]
+
+
+def frame_poses(frame, calibration, dictionary_size, yaw_estimate='top_edge'):
+    """(poses, problems) of a decoded positions frame: one pose per tag ID (a duplicated ID keeps its
+    last detection, as the original did); problems: texts about IDs outside the dictionary and
+    duplicates."""
+    problems = []
+    last = {}
+    for index, tag_id in enumerate(frame.ids.tolist()):
+        if not 0 <= tag_id < dictionary_size:
+            problems.append('tag ID %d is outside the dictionary (0 … %d); dropped' % (tag_id, dictionary_size - 1))
+            continue
+        if tag_id in last:
+            problems.append('tag ID %d detected twice in one frame; kept the last' % tag_id)
+        last[tag_id] = index
+    keep = sorted(last.values())
+    return tag_poses(frame.ids[keep], frame.corners[keep], calibration, yaw_estimate), problems
+
+
+class CalibrationError(ValueError):
+    """Transformer calibration values missing or unusable."""
+
+
+def calibration_from_values(values, source):
+    """Calibration from {key: value}; CalibrationError naming `source` and the fix otherwise."""
+    fix = ('run `roslaunch tycho_launchers transformer_calibration.launch` to calibrate the cameras')
+    missing = [k for k in CALIBRATION_KEYS if values.get(k) is None]
+    if missing:
+        raise CalibrationError('transformer calibration incomplete: %s missing in %s; %s'
+                               % (', '.join(missing), source, fix))
+    numbers = {}
+    for key in CALIBRATION_KEYS:
+        value = values[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise CalibrationError('transformer calibration: %s = %r in %s is not a number; %s'
+                                   % (key, value, source, fix))
+        numbers[key] = float(value)
+    if numbers['scale_factor'] <= 0:
+        raise CalibrationError('transformer calibration: scale_factor = %r in %s must be > 0; %s'
+                               % (numbers['scale_factor'], source, fix))
+    return Calibration(**numbers)

@@ -1,0 +1,66 @@
+"""The transformer's computation: the spec's worked example, and message validation."""
+import math
+
+import numpy as np
+import pytest
+
+from tycho_tracker.positions import decode_positions
+from tycho_transformer.transform import (Calibration, CalibrationError, arena_from_pixels,
+                                         calibration_from_values, frame_poses, tag_poses)
+
+EXAMPLE = Calibration(x_offset=-800.0, y_offset=600.0, angular_offset=0.1, scale_factor=0.002)
+EXAMPLE_MESSAGE = [5, 6, 7, 810, 590, 830, 591, 830, 611, 809, 610]
+
+
+def test_worked_example_corners():
+    frame = decode_positions(EXAMPLE_MESSAGE)
+    arena = arena_from_pixels(frame.corners[0], EXAMPLE)
+    assert np.allclose(arena[:, 0], [-0.021897, -0.061497, -0.057504, -0.015913], atol=1e-6)
+    assert np.allclose(arena[:, 1], [-0.017903, -0.011920, 0.027880, 0.021697], atol=1e-6)
+
+
+def test_worked_example_pose():
+    (pose,), problems = frame_poses(decode_positions(EXAMPLE_MESSAGE), EXAMPLE, 50)
+    assert problems == []
+    assert pose.tag_id == 7
+    assert (pose.x, pose.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
+    assert pose.yaw == pytest.approx(2.991634, abs=1e-6)
+    assert (math.sin(pose.yaw / 2), math.cos(pose.yaw / 2)) == pytest.approx((0.997190, 0.074909), abs=1e-6)
+
+
+def test_square_fit_yaw_agrees_on_a_perfect_square_and_halves_the_noise():
+    rng = np.random.default_rng(0)
+    cal = Calibration(-810.0, 610.0, 2.4, 0.0025)
+    yaws = rng.uniform(-math.pi, math.pi, 2000)
+    square = np.array([[-8.0, -8.0], [8.0, -8.0], [8.0, 8.0], [-8.0, 8.0]])   # TL TR BR BL in pixels
+    errors = {'top_edge': [], 'square_fit': []}
+    for yaw in yaws:
+        c, s = math.cos(yaw), math.sin(yaw)
+        corners = square @ np.array([[c, -s], [s, c]]).T + (900.0, 500.0)
+        exact = {k: tag_poses([1], corners[None], cal, k)[0].yaw for k in errors}
+        assert exact['square_fit'] == pytest.approx(exact['top_edge'], abs=1e-9)
+        rounded = np.rint(corners + rng.uniform(-0.5, 0.5, 2))
+        for k in errors:
+            errors[k].append(abs(math.remainder(tag_poses([1], rounded[None], cal, k)[0].yaw - exact[k], 2 * math.pi)))
+    assert np.std(errors['square_fit']) < 0.65 * np.std(errors['top_edge'])
+
+
+def test_unknown_ids_and_duplicates_are_reported():
+    data = [1, 2] + [7, 810, 590, 830, 591, 830, 611, 809, 610] + [60, 0, 0, 1, 0, 1, 1, 0, 1] + \
+           [7, 10, 10, 20, 10, 20, 20, 10, 20]
+    poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50)
+    assert [p.tag_id for p in poses] == [7]
+    assert poses[0].x == pytest.approx(tag_poses([7], np.array([[[10, 10], [20, 10], [20, 20], [10, 20]]]), EXAMPLE)[0].x)
+    assert any('60' in p and 'outside' in p for p in problems)
+    assert any('twice' in p for p in problems)
+
+
+def test_calibration_values_are_checked():
+    good = EXAMPLE._asdict()
+    assert calibration_from_values(good, 'f.yaml') == EXAMPLE
+    with pytest.raises(CalibrationError, match=r'scale_factor missing in f.yaml.*transformer_calibration.launch'):
+        calibration_from_values(dict(good, scale_factor=None), 'f.yaml')
+    with pytest.raises(CalibrationError, match='not a number'):
+        calibration_from_values(dict(good, x_offset='1e-05'), 'f.yaml')
+    with pytest.raises(CalibrationError, match='> 0'):
+        calibration_from_values(dict(good, scale_factor=0.0), 'f.yaml')

@@ -87,9 +87,12 @@ class Launches(object):
         self.env, self.log_dir, self.processes = env, log_dir, []
 
     def start(self, package, launch_file, **args):
-        """Starts `roslaunch package launch_file name:=value …`; returns the Popen."""
-        command = ['roslaunch', '--wait', package, launch_file] + ['%s:=%s' % kv for kv in args.items()]
-        log = open(os.path.join(self.log_dir, '%s-%d.log' % (launch_file, len(self.processes))), 'w')
+        """Starts `roslaunch package launch_file name:=value …` (package None: launch_file is a
+        path); returns the Popen, with `log_path` (its output)."""
+        target = [package, launch_file] if package else [launch_file]
+        command = ['roslaunch', '--wait'] + target + ['%s:=%s' % kv for kv in args.items()]
+        log = open(os.path.join(self.log_dir, '%s-%d-%d.log' % (os.path.basename(launch_file), len(self.processes),
+                                                               int(time.time() * 1000))), 'w')
         process = subprocess.Popen(command, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                    start_new_session=True)
         process.log_path = log.name
@@ -103,6 +106,16 @@ class Launches(object):
         self.processes = []
 
 
+def clear_parameters(rospy):
+    """Removes what launches put on the parameter server (roscore's own entries stay)."""
+    for name in rospy.get_param_names():
+        if not name.startswith(('/roslaunch', '/rosdistro', '/rosversion', '/run_id')):
+            try:
+                rospy.delete_param(name)
+            except KeyError:
+                pass
+
+
 @pytest.fixture
 def launch(roscore, ros, ros_home):
     """Starts launch files for one test; stops them all afterwards and clears the parameters."""
@@ -111,10 +124,4 @@ def launch(roscore, ros, ros_home):
         yield launches
     finally:
         launches.stop_all()
-        import rosparam
-        for name in ros.get_param_names():
-            if not name.startswith(('/roslaunch', '/rosdistro', '/rosversion', '/run_id')):
-                try:
-                    rosparam.delete_param(name, verbose=False)
-                except Exception:
-                    pass
+        clear_parameters(ros)

@@ -1,15 +1,26 @@
 """Test helper: records messages of several topics from the test process (a rospy node)."""
+import collections
 import threading
 import time
 
 BIG_BUFFER = 64 * 1024 * 1024   # above one 1620 × 1220 bgr8 image
 
 
-class TopicRecorder(object):
-    """Subscribes to {topic: message class} and keeps every message received, per topic."""
+ImageSummary = collections.namedtuple('ImageSummary', 'header width height encoding step data_length')
 
-    def __init__(self, rospy, topics):
+
+def image_summary(msg):
+    """What tests check of an Image, without keeping its megabytes of pixels."""
+    return ImageSummary(msg.header, msg.width, msg.height, msg.encoding, msg.step, len(msg.data))
+
+
+class TopicRecorder(object):
+    """Subscribes to {topic: message class} and keeps every message received, per topic (or what
+    keep(message) returns, when given)."""
+
+    def __init__(self, rospy, topics, keep=None):
         self.rospy = rospy
+        self.keep = keep
         self.lock = threading.Lock()
         self.messages = {topic: [] for topic in topics}
         self.subscribers = [rospy.Subscriber(topic, kind, self._store, callback_args=topic,
@@ -17,6 +28,8 @@ class TopicRecorder(object):
                             for topic, kind in topics.items()]
 
     def _store(self, msg, topic):
+        if self.keep is not None:
+            msg = self.keep(msg)
         with self.lock:
             self.messages[topic].append(msg)
 

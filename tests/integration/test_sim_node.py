@@ -8,7 +8,7 @@ import pytest
 
 from tycho_sim.arena import CONFIG_DIR
 from tycho_sim.camera import load_camera_info
-from topic_probe import TopicRecorder
+from topic_probe import TopicRecorder, image_summary
 
 pytestmark = pytest.mark.integration
 
@@ -23,7 +23,7 @@ def test_sim_publishes_cameras_and_ground_truth(ros, launch):
         topics['/%s/camera/camera_info' % cam] = CameraInfo
     for j in range(8):
         topics['/sim/epuck_%d/ground_truth' % j] = Odometry
-    recorder = TopicRecorder(ros, topics)
+    recorder = TopicRecorder(ros, topics, keep=lambda m: image_summary(m) if isinstance(m, Image) else m)
     launch.start('tycho_launchers', 'sim_arena.launch', robot_count=8, seed=5)
     recorder.wait_for_all(timeout=60)
     recorder.clear()
@@ -34,6 +34,7 @@ def test_sim_publishes_cameras_and_ground_truth(ros, launch):
         stamps = [m.header.stamp.to_sec() for m in recorded[topic]]
         assert len(stamps) > 60, topic
         rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
+        print('%s: %.2f Hz' % (topic, rate))
         assert 13.5 <= rate <= 16.5, (topic, rate)
     for cam in cameras:
         images = recorded['/%s/camera/image_rect_color' % cam]
@@ -41,7 +42,7 @@ def test_sim_publishes_cameras_and_ground_truth(ros, launch):
         expected = load_camera_info(os.path.join(CONFIG_DIR, '%s_calibration.yaml' % cam))
         image = images[-1]
         assert (image.width, image.height, image.encoding, image.step) == (1620, 1220, 'bgr8', 1620 * 3)
-        assert len(image.data) == 1620 * 1220 * 3 and image.header.frame_id == cam
+        assert image.data_length == 1620 * 1220 * 3 and image.header.frame_id == cam
         info = infos[-1]
         assert (info.width, info.height, info.header.frame_id) == (1620, 1220, cam)
         assert np.allclose(info.K, expected['K']) and np.allclose(info.P, expected['P'])

@@ -1,19 +1,20 @@
 """The rendered tags are where the simulator says: OpenCV finds every one (clean preset) at its true
 corners."""
+import os
+
 import numpy as np
 import pytest
+import rospkg
+import yaml
 
 from tycho_sim.arena import Arena
 from tycho_sim.world import MARKER_SIZE, TAG_SIZE
-from tycho_tracker.aruco import MarkerDetector, detector_parameter_names
+from tycho_tracker.aruco import MarkerDetector
 
-# Settings that let OpenCV resolve 16 px markers precisely (the tracker's defaults are the original's):
-# small markers at 45° have fewer contour points than minMarkerPerimeterRate 0.03 allows, and
-# sub-pixel refinement needs a window that stays inside the 2 px white margin.
-PRECISE = {'minMarkerPerimeterRate': 0.015, 'perspectiveRemovePixelPerCell': 8,
-           'cornerRefinementWinSize': 2}
-if 'relativeCornerRefinmentWinSize' in detector_parameter_names():
-    PRECISE['relativeCornerRefinmentWinSize'] = 1.0
+# The pipeline's detector settings (the tracker's defaults are the original's, which miss 16 px markers
+# turned near 45°; see that file).
+PIPELINE_DETECTOR = os.path.join(rospkg.RosPack().get_path('tycho_launchers'), 'config',
+                                 'tracker_detector.yaml')
 
 
 def whole_tag_inside(camera, marker_corners):
@@ -25,7 +26,8 @@ def whole_tag_inside(camera, marker_corners):
 @pytest.mark.parametrize('seed', [0, 1])
 def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
     arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean')
-    detector = MarkerDetector(parameter_overrides=PRECISE)
+    with open(PIPELINE_DETECTOR) as stream:
+        detector = MarkerDetector(parameter_overrides=yaml.safe_load(stream))
     checked = 0
     for _ in range(2):
         arena.step(1.1)

@@ -241,8 +241,11 @@ class CameraRenderer(object):
         if math.hypot(*blur) > 0.3:
             acc = cv2.filter2D(acc, -1, motion_kernel(*blur), borderType=cv2.BORDER_CONSTANT)
         box = (slice(y0, y1), slice(x0, x1))
-        # The frame minus its noise is the clean picture so far (earlier bodies included): the body
-        # covers that by its alpha, and the noise is added back.
+        # Where the body covers the frame (alpha), its picture replaces the background, with its own
+        # sensor noise: a patch of the noise bank at a random place, so no two views share it.
+        h, w = y1 - y0, x1 - x0
+        ny, nx = int(self.rng.integers(noise.shape[0] - h + 1)), int(self.rng.integers(noise.shape[1] - w + 1))
         under = frame[box].astype(np.float32)
-        out = under + acc[..., 3:] * (noise[box] - under) + acc[..., :3] * self.gain255[box]
+        out = under * (1.0 - acc[..., 3:]) + acc[..., :3] * self.gain255[box] \
+            + acc[..., 3:] * noise[ny:ny + h, nx:nx + w]
         frame[box] = np.clip(out + 0.5, 0, 255).astype(np.uint8)

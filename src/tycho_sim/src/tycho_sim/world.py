@@ -25,6 +25,20 @@ SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary')
 _HALF = MARKER_SIZE / 2
 MARKER_CORNERS_LOCAL = np.array([[-_HALF, _HALF], [_HALF, _HALF], [_HALF, -_HALF], [-_HALF, -_HALF]])
 
+def marker_corners_world(x, y, yaw, size=MARKER_SIZE):
+    """(4, 3) world coordinates (at tag height) of the corners of a marker of side `size` centred at
+    world (x, y) with heading `yaw`."""
+    xy = MARKER_CORNERS_LOCAL * (size / MARKER_SIZE) @ rotation(yaw).T + (x, y)
+    return np.hstack([xy, np.full((4, 1), TAG_HEIGHT)])
+
+
+def arena_to_world(x, y, yaw, arena_origin):
+    """World pose of the arena-frame pose (x, y, yaw)."""
+    ox, oy, oyaw = arena_origin
+    wx, wy = rotation(oyaw) @ (x, y)
+    return ox + wx, oy + wy, yaw + oyaw
+
+
 Layer = collections.namedtuple('Layer', 'kind tag_id offset')
 Layer.__doc__ = """One drawn part of a body: kind 'tag' | 'epuck' | 'board' | 'sheet', at `offset`
 (x, y) in the body frame; tag_id only for tags."""
@@ -85,9 +99,7 @@ class Scene(object):
 
     def tag_corners_world(self, body, layer):
         """(4, 3) world coordinates of the marker corners of tag `layer` of `body`."""
-        x, y, yaw = body.layer_pose(layer)
-        xy = MARKER_CORNERS_LOCAL @ rotation(yaw).T + (x, y)
-        return np.hstack([xy, np.full((4, 1), TAG_HEIGHT)])
+        return marker_corners_world(*body.layer_pose(layer))
 
     def ground_truth(self, cameras):
         """[TagTruth] of every tag, with true pixel corners in each camera that sees it."""

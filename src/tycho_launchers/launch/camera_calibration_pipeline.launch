@@ -1,0 +1,21 @@
+<launch>
+  <!-- One camera during the transformer calibration, included by transformer_calibration.launch inside
+       namespace camera_<index>: [real camera driver] → tracker → calibrator. -->
+  <arg name="index" doc="camera index: 0, 1 or 2"/>
+  <arg name="camera" doc="vimba | sim"/>
+  <arg name="calibration_dir" doc="where camera_INDEX_transformer.yaml is written"/>
+  <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
+  <arg name="frames" doc="qualifying frames averaged"/>
+  <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
+
+  <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
+  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen">
+    <param name="crop" value="false"/>
+    <rosparam command="load" file="$(arg detector_config)"/>
+  </node>
+  <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen">
+    <param name="output_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
+    <param name="frames" value="$(arg frames)"/>
+    <param name="max_residual_mm" value="$(arg max_residual_mm)"/>
+  </node>
+</launch>

@@ -1,0 +1,21 @@
+<launch>
+  <!-- One camera's pipeline, included by multi_camera.launch inside namespace camera_<index>:
+       [real camera driver] → [cropper] → tracker → transformer. -->
+  <arg name="index" doc="camera index: 0, 1 or 2"/>
+  <arg name="camera" doc="vimba (the real camera driver) | sim (the simulated arena, started once elsewhere)"/>
+  <arg name="crop" doc="true: the cropper masks the image before the tracker"/>
+  <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
+  <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
+  <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
+
+  <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
+  <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen"/>
+  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen">
+    <param name="crop" value="$(arg crop)"/>
+    <rosparam command="load" file="$(arg detector_config)"/>
+  </node>
+  <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen">
+    <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
+    <param name="yaw_estimate" value="$(arg yaw_estimate)"/>
+  </node>
+</launch>

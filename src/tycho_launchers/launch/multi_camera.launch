@@ -1,0 +1,40 @@
+<launch>
+  <!-- Tycho: the whole tracking system.
+         roslaunch tycho_launchers multi_camera.launch [camera:=vimba|sim] [crop:=false]
+       Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer. -->
+  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
+  <arg name="crop" default="false" doc="true: mask each image with its cropper calibration first"/>
+  <arg name="calibration_dir"
+       default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
+       doc="where camera_I_transformer.yaml are: tycho_transformer/config for real cameras, tycho_sim/calibration for the simulated ones"/>
+  <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
+       doc="ArUco detector parameters of the trackers"/>
+  <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
+  <!-- Simulated arena only. -->
+  <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
+  <arg name="seed" default="0" doc="sim: random seed"/>
+  <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
+  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="sim: pose of the calibration board (keep the value used at calibration)"/>
+  <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
+  <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
+
+  <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
+    <arg name="scenario" value="robots"/>
+    <arg name="robot_count" value="$(arg robot_count)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="realism" value="$(arg realism)"/>
+    <arg name="arena_origin" value="$(arg arena_origin)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="use_sim_time" value="$(arg use_sim_time)"/>
+  </include>
+
+  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="0"/>
+  </include>
+  <include ns="camera_1" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="1"/>
+  </include>
+  <include ns="camera_2" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="2"/>
+  </include>
+</launch>

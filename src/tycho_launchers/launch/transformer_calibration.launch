@@ -1,0 +1,39 @@
+<launch>
+  <!-- Transformer calibration: place the nine-tag board at the centre of the arena, aligned with its
+       axes, and run
+         roslaunch tycho_launchers transformer_calibration.launch [camera:=vimba|sim]
+       Each camera's calibrator writes camera_<i>_transformer.yaml into calibration_dir; the launch ends
+       by itself once all three are done (or after the supervisor's timeout). -->
+  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena's board"/>
+  <arg name="calibration_dir"
+       default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
+       doc="where camera_I_transformer.yaml are written: tycho_transformer/config for real cameras, tycho_sim/calibration for the simulated ones"/>
+  <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
+       doc="ArUco detector parameters of the trackers"/>
+  <arg name="frames" default="30" doc="qualifying frames averaged per camera"/>
+  <arg name="max_residual_mm" default="5.0" doc="refuse a calibration whose fit residual (RMS) exceeds this"/>
+  <arg name="timeout" default="600" doc="s before the supervisor gives up"/>
+  <!-- Simulated arena only. -->
+  <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
+  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="sim: pose [x, y, yaw] of the board in the world"/>
+  <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
+
+  <node pkg="tycho_transformer" type="supervisor" name="supervisor" output="screen" required="true">
+    <param name="timeout" value="$(arg timeout)"/>
+  </node>
+  <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
+    <arg name="scenario" value="calibration_board"/>
+    <arg name="realism" value="$(arg realism)"/>
+    <arg name="arena_origin" value="$(arg arena_origin)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+  </include>
+  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="0"/>
+  </include>
+  <include ns="camera_1" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="1"/>
+  </include>
+  <include ns="camera_2" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
+    <arg name="index" value="2"/>
+  </include>
+</launch>

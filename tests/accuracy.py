@@ -1,0 +1,49 @@
+"""Test helper: per-camera accuracy of transformer output against the simulator's ground truth."""
+import math
+
+import numpy as np
+
+from tycho_common.odometry import yaw_of
+from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world
+
+
+def truth_by_stamp(truth_messages):
+    """{stamp: {tag id: (x, y, yaw)}} of /sim/epuck_<j>/ground_truth messages ({tag id: [msgs]})."""
+    table = {}
+    for tag_id, msgs in truth_messages.items():
+        for m in msgs:
+            table.setdefault(m.header.stamp, {})[tag_id] = (
+                m.pose.pose.position.x, m.pose.pose.position.y, yaw_of(m.pose.pose.orientation))
+    return table
+
+
+def tags_in_view(camera, truths, arena_origin):
+    """IDs whose whole 5 cm tag lies inside `camera`'s image."""
+    inside = set()
+    for tag_id, (x, y, yaw) in truths.items():
+        corners = marker_corners_world(*arena_to_world(x, y, yaw, arena_origin), size=TAG_SIZE)
+        if camera.sees(camera.project(corners)):
+            inside.add(tag_id)
+    return inside
+
+
+def camera_errors(odom_messages, truths):
+    """(position errors m, yaw errors rad, unmatched count) of {tag id: [odom msgs]} vs truth;
+    messages stamped outside the recorded truth's time span are left out."""
+    positions, yaws, unmatched = [], [], 0
+    first, last = min(truths), max(truths)
+    for tag_id, msgs in odom_messages.items():
+        for m in msgs:
+            if not first <= m.header.stamp <= last:
+                continue
+            truth = truths.get(m.header.stamp, {}).get(tag_id)
+            if truth is None:
+                unmatched += 1
+                continue
+            positions.append(math.hypot(m.pose.pose.position.x - truth[0], m.pose.pose.position.y - truth[1]))
+            yaws.append(abs(math.remainder(yaw_of(m.pose.pose.orientation) - truth[2], 2 * math.pi)))
+    return np.array(positions), np.array(yaws), unmatched
+
+
+def p95(values):
+    return float(np.percentile(values, 95)) if len(values) else float('nan')

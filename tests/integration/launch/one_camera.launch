@@ -1,0 +1,12 @@
+<launch>
+  <!-- Test fixture: camera 0's tracker and transformer, fed by the test itself. -->
+  <arg name="calibration_dir"/>
+  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch">
+    <arg name="index" value="0"/>
+    <arg name="camera" value="sim"/>
+    <arg name="crop" value="false"/>
+    <arg name="calibration_dir" value="$(arg calibration_dir)"/>
+    <arg name="detector_config" value="$(find tycho_launchers)/config/tracker_detector.yaml"/>
+    <arg name="yaw_estimate" value="top_edge"/>
+  </include>
+</launch>

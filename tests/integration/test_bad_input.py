@@ -1,0 +1,96 @@
+"""Malformed positions_stamped messages and unconvertible images leave the tracker and transformer
+alive and publishing correctly afterwards."""
+import os
+import time
+
+import numpy as np
+import pytest
+
+from topic_probe import TopicRecorder
+from tycho_tracker import aruco
+
+pytestmark = pytest.mark.integration
+HERE = os.path.dirname(os.path.abspath(__file__))
+EXAMPLE_CALIBRATION = 'x_offset: -800.0\ny_offset: 600.0\nangular_offset: 0.1\nscale_factor: 0.002\n'
+EXAMPLE_MESSAGE = [7, 810, 590, 830, 591, 830, 611, 809, 610]
+
+
+def wait_for_subscribers(publisher, timeout=30.0):
+    deadline = time.time() + timeout
+    while publisher.get_num_connections() == 0:
+        assert time.time() < deadline, 'nobody subscribed to %s' % publisher.resolved_name
+        time.sleep(0.1)
+
+
+def image_message(ros, encoding, array, data=None):
+    from sensor_msgs.msg import Image
+    msg = Image()
+    msg.header.stamp = ros.Time.now()
+    msg.height, msg.width = array.shape[:2]
+    msg.encoding = encoding
+    msg.step = array.strides[0]
+    msg.data = array.tobytes() if data is None else data
+    return msg
+
+
+def test_nodes_survive_bad_input(ros, launch, tmp_path):
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import Image
+    from std_msgs.msg import UInt32MultiArray
+    (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
+    process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
+    recorder = TopicRecorder(ros, {'/camera_0/epuck_7/odom': Odometry,
+                                   '/camera_0/tracker/positions_stamped': UInt32MultiArray})
+    positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
+    images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
+    wait_for_subscribers(positions)
+    wait_for_subscribers(images)
+    time.sleep(1.0)
+
+    # The transformer: wrong lengths and an ID outside the dictionary, then a good message.
+    for bad in ([1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1], [1, 2, 60] + EXAMPLE_MESSAGE[1:]):
+        positions.publish(UInt32MultiArray(data=bad))
+    positions.publish(UInt32MultiArray(data=[0, 5] + EXAMPLE_MESSAGE))   # sec 0 is still published
+    recorder.wait_until(lambda m: m['/camera_0/epuck_7/odom'], 20, 'the transformer output')
+    (odom,) = recorder.snapshot()['/camera_0/epuck_7/odom']
+    assert (odom.header.stamp.secs, odom.header.stamp.nsecs) == (0, 5)
+    assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
+    assert odom.header.frame_id == 'odom' and odom.child_frame_id == 'base_link_7'
+    assert odom.pose.covariance[0] == odom.pose.covariance[7] == odom.pose.covariance[35] == 1e-6
+
+    # The tracker: unknown encoding, a float image, a truncated buffer; then a good mono8 image.
+    recorder.clear()
+    grey = np.full((120, 160), 255, np.uint8)
+    grey[20:100, 40:120] = aruco.marker_image(aruco.get_dictionary('DICT_4X4_50'), 23, 80)
+    # Spaced out: the tracker only works on the newest image (and logs the first error of 10 s).
+    for bad in (image_message(ros, 'no_such_encoding', grey),
+                image_message(ros, '32FC1', np.zeros((120, 160), np.float32)),
+                image_message(ros, 'bgr8', np.zeros((120, 160, 3), np.uint8), data=b'\0' * 100)):
+        images.publish(bad)
+        time.sleep(0.5)
+    for _ in range(3):
+        images.publish(image_message(ros, 'mono8', grey))
+        time.sleep(0.3)
+    recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'], 20, 'the tracker output')
+    frame = recorder.stop()['/camera_0/tracker/positions_stamped'][-1]
+    assert list(frame.data[2:3]) == [23] and len(frame.data) == 11
+    assert process.poll() is None
+    log = open(process.log_path).read()
+    assert "encoding 'no_such_encoding'" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
+    assert 'positions_stamped has 1 entries' in log and 'tag ID 60 is outside the dictionary' in log
+
+
+def test_missing_calibration_is_one_fatal_line_naming_file_and_command(ros, launch, tmp_path):
+    process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
+    expected = str(tmp_path / 'camera_0_transformer.yaml')
+    deadline = time.time() + 30
+    while time.time() < deadline:
+        log = open(process.log_path).read()
+        if 'transformer-2] process has died' in log or 'transformer-2] process has finished' in log:
+            break
+        time.sleep(0.3)
+    fatal = [line for line in log.splitlines() if '[FATAL]' in line]
+    assert len(fatal) == 1, log
+    assert expected in fatal[0] and 'transformer_calibration.launch' in fatal[0]
+    assert 'exit code 1' in log
+    assert process.poll() is None   # the rest of the launch (the tracker) keeps running

@@ -1,0 +1,83 @@
+"""The robot_localization keys the built-in fusion reads (the same ukf_tycho.yaml), checked once."""
+import collections
+
+import numpy as np
+
+from tycho_fusion.filter import planar_part
+
+Sensor = collections.namedtuple('Sensor', 'name topic differential pose_positions')
+Sensor.__doc__ = """An odomN input: topic as configured (e.g. camera_2/odom), whether differential, and
+which of (x, y, yaw) it fuses (positions 0, 1, 2)."""
+
+FusionConfig = collections.namedtuple('FusionConfig', 'frequency sensor_timeout world_frame base_link_prefix '
+                                      'publish_tf sensors process_noise initial_covariance')
+
+# robot_localization's built-in default (used when the key is absent).
+DEFAULT_PROCESS_NOISE = (0.05, 0.05, 0.06, 0.03, 0.03, 0.06, 0.025, 0.025, 0.04, 0.01, 0.01, 0.02,
+                         0.01, 0.01, 0.015)
+POSE_FULL = (0, 1, 5)   # x, y, yaw in robot_localization's order
+_CONFIG_NAMES = ('x', 'y', 'z', 'roll', 'pitch', 'yaw', 'vx', 'vy', 'vz', 'vroll', 'vpitch', 'vyaw',
+                 'ax', 'ay', 'az')
+
+
+class FusionConfigError(ValueError):
+    """A configuration the built-in fusion cannot serve."""
+
+
+def fusion_config(params):
+    """FusionConfig from robot_localization parameters ({key: value}, as in ukf_tycho.yaml)."""
+    if params.get('two_d_mode') is not True:
+        raise FusionConfigError('the built-in fusion needs two_d_mode: true (use robot_localization '
+                                'for 3-D)')
+    frequency = float(params.get('frequency', 30.0))
+    if frequency <= 0:
+        raise FusionConfigError('frequency must be > 0')
+    odom_frame = params.get('odom_frame', 'odom')
+    world_frame = params.get('world_frame', odom_frame)
+    if world_frame != odom_frame:
+        raise FusionConfigError('the built-in fusion needs world_frame = odom_frame (%r, %r)'
+                                % (world_frame, odom_frame))
+    sensors = []
+    index = 0
+    while 'odom%d' % index in params:
+        name = 'odom%d' % index
+        flags = list(params.get(name + '_config', [False] * 15))
+        if len(flags) != 15:
+            raise FusionConfigError('%s_config needs 15 booleans' % name)
+        used = [_CONFIG_NAMES[i] for i, flag in enumerate(flags) if flag]
+        unsupported = [n for n in used if n not in ('x', 'y', 'yaw', 'z', 'roll', 'pitch')]
+        if unsupported:
+            raise FusionConfigError('%s_config fuses %s: the built-in fusion takes x, y, yaw from odometry '
+                                    'poses only (use robot_localization)' % (name, ', '.join(unsupported)))
+        if params.get(name + '_relative', False):
+            raise FusionConfigError('%s_relative is not supported by the built-in fusion' % name)
+        positions = tuple(k for k, i in enumerate(POSE_FULL) if flags[i])
+        if positions:
+            sensors.append(Sensor(name, str(params[name]), bool(params.get(name + '_differential', False)),
+                                  positions))
+        index += 1
+    for key in ('pose0', 'twist0', 'imu0'):
+        if key in params:
+            raise FusionConfigError('%s inputs are not supported by the built-in fusion' % key)
+    if not sensors:
+        raise FusionConfigError('no odomN input fuses x, y or yaw')
+    noise = params.get('process_noise_covariance', DEFAULT_PROCESS_NOISE)
+    initial = params.get('initial_estimate_covariance', [1e-9] * 15)
+    for key, value in (('process_noise_covariance', noise), ('initial_estimate_covariance', initial)):
+        if np.size(value) not in (15, 225):
+            raise FusionConfigError('%s needs 225 numbers (15 × 15)' % key)
+    return FusionConfig(frequency=frequency,
+                        sensor_timeout=float(params.get('sensor_timeout', 1.0 / frequency)),
+                        world_frame=world_frame,
+                        base_link_prefix=str(params.get('base_link_frame', 'base_link')),
+                        publish_tf=bool(params.get('publish_tf', True)),
+                        sensors=tuple(sensors),
+                        process_noise=planar_part(noise),
+                        initial_covariance=planar_part(initial))
+
+
+def tag_topic(sensor_topic, tag_id):
+    """The per-tag topic a robot_localization node's remap gives `sensor_topic` (camera_0/odom →
+    /camera_0/epuck_7/odom)."""
+    head, _, tail = sensor_topic.strip('/').rpartition('/')
+    return '/%s/epuck_%d/%s' % (head, tag_id, tail) if head else '/epuck_%d/%s' % (tag_id, tail)

@@ -1,0 +1,151 @@
+"""The built-in fusion's bookkeeping, without ROS: measurement gates, differential inputs, time
+stepping and which tags publish on a tick — robot_localization's rules for this configuration
+(spec robot-localization-ukf.md §2.4, §2.5, §5, §6, §7.2) over a FilterBank of every tag.
+
+Per tag, as robot_localization does per node: measurements wait in a queue until the tick at or after
+their stamp; each one predicts the filter from its time T_f to the stamp (none if the stamp is not
+later), then corrects; T_f never moves back. A tick with no queued measurement predicts to `now` once
+now − T_f ≥ sensor_timeout. A tag publishes when T_f advanced since its last output, stamped T_f.
+
+Departures (all documented in the package README):
+- a tag starts at its first absolute measurement (robot_localization would start a tag first seen
+  by a differential camera at the origin);
+- a tag no camera has seen for `stale_timeout` stops drifting: velocities and accelerations go to
+  zero, the pose stays, its covariance keeps growing with Q·Δt, and it is published at every tick,
+  stamped with the tick time;
+- duplicate stamps on a differential topic (Δt = 0) are skipped instead of fusing infinities.
+"""
+import collections
+import math
+
+import numpy as np
+
+from tycho_fusion.filter import POSE, VELOCITY, YAW, FilterBank, wrap
+
+Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
+_Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R')
+
+
+class FusionEngine(object):
+    """All tags of one fusion: add() measurements as they arrive, tick() at the output frequency."""
+
+    def __init__(self, config, tag_ids, stale_timeout=1.0):
+        self.config = config
+        self.tag_ids = list(tag_ids)
+        self.row = {tag: i for i, tag in enumerate(self.tag_ids)}
+        n = len(self.tag_ids)
+        self.bank = FilterBank(n, config.process_noise, config.initial_covariance)
+        self.stale_timeout = stale_timeout
+        self.filter_time = np.zeros(n)
+        self.initialised = np.zeros(n, bool)
+        self.frozen = np.zeros(n, bool)
+        self.last_output = np.full(n, -np.inf)
+        self.last_measurement = np.full(n, -np.inf)
+        self.queues = [[] for _ in range(n)]
+        self._seq = 0
+        self._last_stamp = {}     # (sensor index, tag) → last accepted stamp
+        self._previous = {}       # (sensor index, tag) → (stamp, x, y, yaw, covariance) for differentials
+
+    def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
+        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw). Returns a problem text for a
+        dropped message, else None."""
+        sensor = self.config.sensors[sensor_index]
+        if stamp <= 0:
+            return '%s: stamp 0 (unset); ignored' % sensor.topic
+        key = (sensor_index, tag_id)
+        last = self._last_stamp.get(key)
+        if last is not None and stamp < last:
+            return '%s tag %d: stamp %.3f older than the previous %.3f; ignored' % (sensor.topic, tag_id, stamp, last)
+        self._last_stamp[key] = stamp
+        covariance = np.asarray(covariance, np.float64).reshape(3, 3)
+        if not all(map(math.isfinite, (x, y, yaw))) or not np.all(np.isfinite(covariance)):
+            return '%s tag %d: pose or covariance not finite; ignored' % (sensor.topic, tag_id)
+        positions = list(sensor.pose_positions)
+        if sensor.differential:
+            previous = self._previous.get(key)
+            self._previous[key] = (stamp, x, y, yaw, covariance)
+            if previous is None:
+                return None
+            dt = stamp - previous[0]
+            if dt <= 0:
+                return None
+            # Motion in the previous pose's own frame, per second.
+            c, s = math.cos(previous[3]), math.sin(previous[3])
+            dx, dy = x - previous[1], y - previous[2]
+            velocity = np.array([(c * dx + s * dy) / dt, (-s * dx + c * dy) / dt,
+                                 float(wrap(yaw - previous[3])) / dt])
+            R = (covariance + previous[4]) * dt     # robot_localization's (C_cur + C_prev)·Δt
+            self._queue(tag_id, stamp, False, [VELOCITY[k] for k in positions], velocity[positions],
+                        R[np.ix_(positions, positions)])
+        else:
+            if frame_id != self.config.world_frame:
+                return '%s tag %d: frame %r is not %r; ignored' % (sensor.topic, tag_id, frame_id,
+                                                                    self.config.world_frame)
+            pose = np.array([x, y, yaw])
+            self._queue(tag_id, stamp, True, [POSE[k] for k in positions], pose[positions],
+                        covariance[np.ix_(positions, positions)])
+        return None
+
+    def _queue(self, tag_id, stamp, absolute, indices, z, R):
+        self._seq += 1
+        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, tuple(indices), z, R))
+
+    def tick(self, now):
+        """Processes what is due at `now`; returns the Estimates to publish."""
+        due = []
+        for row, queue in enumerate(self.queues):
+            ready = sorted((e for e in queue if e.time <= now), key=lambda e: (e.time, e.seq))
+            if ready:
+                self.queues[row] = [e for e in queue if e.time > now]
+            due.append(ready)
+        self._start_tags(due)
+        rounds = max((len(entries) for entries in due), default=0)
+        for r in range(rounds):
+            batch = [(row, entries[r]) for row, entries in enumerate(due) if len(entries) > r]
+            rows = np.array([row for row, _ in batch])
+            times = np.array([entry.time for _, entry in batch])
+            self.bank.predict(rows, times - self.filter_time[rows])
+            self.filter_time[rows] = np.maximum(self.filter_time[rows], times)
+            self.last_measurement[rows] = np.maximum(self.last_measurement[rows], times)
+            self.frozen[rows] = False
+            groups = {}
+            for row, entry in batch:
+                groups.setdefault(entry.indices, []).append((row, entry))
+            for indices, members in groups.items():
+                angles = [k for k, i in enumerate(indices) if i == YAW]
+                self.bank.correct([row for row, _ in members], indices, [e.z for _, e in members],
+                                  [e.R for _, e in members], angles)
+        idle = np.array([bool(self.initialised[row]) and not due[row] and not self.queues[row]
+                         for row in range(len(self.queues))], bool)
+        going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
+        if np.any(going_stale):
+            self.bank.freeze(np.flatnonzero(going_stale))
+            self.frozen |= going_stale
+        waiting = idle & (now - self.filter_time >= self.config.sensor_timeout)
+        rows = np.flatnonzero(waiting)
+        if len(rows):
+            self.bank.predict(rows, now - self.filter_time[rows])
+            self.filter_time[rows] = now
+        out = []
+        for row in np.flatnonzero(self.initialised & (self.filter_time > self.last_output)):
+            self.last_output[row] = self.filter_time[row]
+            out.append(Estimate(self.tag_ids[row], float(self.filter_time[row]), self.bank.x[row].copy(),
+                                self.bank.P[row].copy(), bool(self.frozen[row])))
+        return out
+
+    def _start_tags(self, due):
+        """Initialises tags at their first due absolute measurement (earlier differential ones are
+        dropped: they carry no position)."""
+        for row, entries in enumerate(due):
+            if self.initialised[row] or not entries:
+                continue
+            for k, entry in enumerate(entries):
+                if entry.absolute and entry.indices == POSE:
+                    self.bank.initialise([row], [entry.z], [entry.R])
+                    self.initialised[row] = True
+                    self.filter_time[row] = entry.time
+                    self.last_measurement[row] = entry.time
+                    due[row] = entries[k + 1:]
+                    break
+            else:
+                due[row] = []

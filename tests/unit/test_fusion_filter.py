@@ -1,0 +1,204 @@
+"""The built-in fusion's maths and timing, from robot_localization's test vectors (spec
+robot-localization-ukf.md §9), where we follow it, and our documented departures where we do not."""
+import math
+
+import numpy as np
+import pytest
+
+from tycho_fusion.config import fusion_config, tag_topic, FusionConfigError
+from tycho_fusion.engine import FusionEngine
+from tycho_fusion.filter import VX, VY, VYAW, X, Y, YAW
+
+TICK = 1.0 / 30
+UKF_TYCHO = {
+    'frequency': 30, 'two_d_mode': True, 'odom_frame': 'odom', 'world_frame': 'odom', 'publish_tf': True,
+    'base_link_frame': 'base_link',
+    'odom0': 'camera_0/odom', 'odom0_config': [True, True] + [False] * 3 + [True] + [False] * 9,
+    'odom0_differential': True,
+    'odom1': 'camera_1/odom', 'odom1_config': [True, True] + [False] * 3 + [True] + [False] * 9,
+    'odom1_differential': True,
+    'odom2': 'camera_2/odom', 'odom2_config': [True, True] + [False] * 3 + [True] + [False] * 9,
+    'odom2_differential': False,
+    'process_noise_covariance': list(np.diag([0.05, 0.05, 0.06, 0.03, 0.03, 0.06, 0.025, 0.025, 0.04, 0.01,
+                                              0.01, 0.02, 0.01, 0.01, 0.015]).reshape(-1)),
+    'initial_estimate_covariance': list((np.eye(15) * 1e-9).reshape(-1)),
+}
+CAM0, CAM1, CAM2 = 0, 1, 2
+
+
+def engine(**changes):
+    return FusionEngine(fusion_config(dict(UKF_TYCHO, **changes)), [7])
+
+
+def cov(variance):
+    return np.eye(3) * variance
+
+
+def run(eng, seconds, inputs, start=1.0, latency=0.005):
+    """Ticks every 1/30 s; inputs(t) → [(sensor, x, y, yaw, variance)] measured at t, stamped t and
+    delivered `latency` later. Returns [(tick time, [Estimate])]."""
+    out, pending = [], []
+    for k in range(int(round(seconds / TICK))):
+        now = start + k * TICK
+        stamp = now - latency
+        for sensor, x, y, yaw, variance in inputs(stamp, k):
+            pending.append((stamp + latency, sensor, stamp, x, y, yaw, variance))
+        for item in [p for p in pending if p[0] <= now + 1e-12]:
+            pending.remove(item)
+            _, sensor, stamp_, x, y, yaw, variance = item
+            eng.add(sensor, 7, stamp_, 'odom', x, y, yaw, cov(variance))
+        out.append((now, eng.tick(now)))
+    return out
+
+
+def estimates(result):
+    return [e for _, es in result for e in es]
+
+
+def test_T1a_first_message_starts_the_tag_exactly():
+    eng = engine()
+    eng.add(CAM2, 7, 0.995, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
+    (e,) = eng.tick(1.0)
+    assert e.stamp == 0.995
+    assert np.allclose(e.state[[X, Y, YAW]], [1, 2, 0.5], atol=1e-12)
+    assert np.allclose(e.state[[VX, VY, VYAW]], 0)
+    assert np.allclose(np.diag(e.covariance)[[X, Y, YAW]], 1e-6)
+    assert np.allclose(np.diag(e.covariance)[[VX, VY, VYAW]], 1e-9)
+
+
+def test_T1b_static_pose_one_output_per_tick_covariance_reflects_the_measurement():
+    result = run(engine(), 10.0, lambda t, k: [(CAM2, 1.0, 2.0, 0.5, 1e-6)])
+    assert all(len(es) == 1 for _, es in result)
+    for e in estimates(result):
+        assert np.allclose(e.state[[X, Y, YAW]], [1, 2, 0.5], atol=1e-9)
+    last = estimates(result)[-1]
+    # robot_localization publishes ≈ Q·Δt = 1.67e-3 here (its quirk Q1); a Kalman filter gives ≈ R.
+    assert 0.9e-6 < last.covariance[X, X] < 1.1e-6
+    assert last.covariance[VX, VX] > 0.01      # unobserved, growing
+
+
+def test_T1c_large_measurement_variance():
+    last = estimates(run(engine(), 10.0, lambda t, k: [(CAM2, 1.0, 2.0, 0.5, 1e-2)]))[-1]
+    assert 2.6e-3 < last.covariance[X, X] < 4.0e-3     # the textbook value, ≈ 3.3e-3
+
+
+def step_inputs(t, k):
+    x = 2.0 if k >= 90 else 1.0
+    return [(CAM0, 1.0, 2.0, 0.5, 1e-3), (CAM1, 5.0, -1.0, 0.5, 1e-3), (CAM2, x, 2.0, 0.5, 1e-6)]
+
+
+def test_T2_step_in_the_absolute_pose():
+    result = run(engine(), 5.0, step_inputs)
+    after = [es[0] for now, es in result if es and es[0].stamp > 1.0 + 90 * TICK - 0.006]
+    assert after[0].state[X] >= 1.9994
+    assert all(abs(e.state[X] - 2.0) < 1e-5 for e in after[1:])
+    assert max(abs(e.state[VX]) + abs(e.state[VY]) for e in after) < 2e-3
+
+
+def motion(v=0.5, w=0.2):
+    def pose(t):
+        t = t - 1.0
+        yaw = w * t
+        return v / w * math.sin(yaw), v / w * (1 - math.cos(yaw)), yaw
+    return pose
+
+
+def test_T3_constant_motion_is_tracked():
+    truth = motion()
+
+    def inputs(t, k):
+        x, y, yaw = truth(t)
+        return [(CAM0, x, y, yaw, 1e-3), (CAM1, x + 3.0, y - 1.0, yaw, 1e-3), (CAM2, x, y, yaw, 1e-2)]
+    result = estimates(run(engine(), 3.0, inputs))
+    later = [e for e in result if e.stamp > 2.0]
+    for e in later:
+        x, y, yaw = truth(e.stamp)
+        assert abs(e.state[X] - x) < 1e-3 and abs(e.state[Y] - y) < 1e-3
+        assert abs(math.remainder(e.state[YAW] - yaw, 2 * math.pi)) < 1e-3
+        assert abs(e.state[VX] - 0.5) < 1e-3 and abs(e.state[VYAW] - 0.2) < 1e-3
+    assert later[-1].state[VY] == pytest.approx(0.5 * 0.2 * TICK / 2, abs=2e-3)
+
+
+def test_T4_losing_the_absolute_input_never_flips_or_diverges():
+    def inputs(t, k):
+        x = 0.5 * (t - 1.0)
+        sensors = [(CAM0, x, 0.0, 0.0, 1e-3), (CAM1, x, 0.0, 0.0, 1e-3)]
+        return sensors + ([(CAM2, x, 0.0, 0.0, 1e-6)] if t < 6.0 else [])
+    result = estimates(run(engine(), 65.0, inputs))
+    for e in result:
+        assert np.all(np.isfinite(e.state)) and np.all(np.isfinite(e.covariance))
+        assert abs(e.state[YAW]) < 0.05
+        assert np.all(np.linalg.eigvalsh(e.covariance) > 0)
+        # robot_localization falls behind (x ≈ 4.80 at 10 s, then diverges); dead reckoning holds.
+        assert abs(e.state[X] - 0.5 * (e.stamp - 1.0)) < 0.05
+    assert result[-1].covariance[YAW, YAW] > 2.0     # its yaw variance did grow past the flip point
+
+
+def test_T5a_b_stamps_zero_and_older_are_ignored():
+    eng = engine()
+    assert 'stamp 0' in eng.add(CAM2, 7, 0.0, 'odom', 1, 2, 0, cov(1e-6))
+    assert eng.tick(1.0) == []
+    assert eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6)) is None
+    assert 'older' in eng.add(CAM2, 7, 0.9, 'odom', 5, 5, 0, cov(1e-6))
+    assert eng.add(CAM2, 7, 1.0, 'odom', 1.001, 2, 0, cov(1e-6)) is None     # equal stamp accepted
+    (e,) = eng.tick(1.01)
+    assert e.state[X] == pytest.approx(1.0005, abs=1e-4)
+    assert 'frame' in eng.add(CAM2, 7, 1.1, '/odom', 1, 2, 0, cov(1e-6))
+
+
+def test_T5c_without_inputs_every_tick_predicts_and_publishes_at_the_tick_time():
+    eng = engine()
+    result = run(eng, 3.0, lambda t, k: [(CAM2, 0.5 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
+    quiet = [(now, es) for now, es in result if now > 2.05 and now < 1.0 + eng.stale_timeout + 1.0 - 0.05]
+    # A tick publishes when now − T_f ≥ 1/30 s: with ticks exactly 1/30 s apart rounding decides,
+    # as timer jitter does for robot_localization.
+    published = [(now, es) for now, es in quiet if es]
+    assert len(published) >= len(quiet) // 2
+    assert all(len(es) == 1 and es[0].stamp == pytest.approx(now) for now, es in published)
+    moving = [es[0] for now, es in published]
+    assert moving[-1].state[X] > moving[0].state[X] + 0.1        # the velocity carries it on
+
+
+def test_T5d_lagged_single_input_outputs_on_about_half_the_ticks():
+    result = run(engine(), 10.0, lambda t, k: [(CAM2, 0.1 * t, 0.0, 0.0, 1e-6)] if k % 2 == 0 else [],
+                 latency=0.080)
+    ticks = [es for now, es in result if now > 2.0]
+    share = sum(1 for es in ticks if es) / float(len(ticks))
+    assert 0.4 < share < 0.6
+    assert all(abs(es[0].stamp - now) < 1e-9 for now, es in result if now > 2.0 and es)
+
+
+def test_T5e_future_message_waits_and_blocks_prediction():
+    eng = engine()
+    eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6))
+    assert len(eng.tick(1.0)) == 1
+    eng.add(CAM2, 7, 1.5, 'odom', 1.1, 2, 0, cov(1e-6))
+    assert eng.tick(1.2) == []                      # queued for later: no predict-only step
+    (e,) = eng.tick(1.5)
+    assert e.stamp == 1.5 and e.state[X] == pytest.approx(1.1, abs=1e-5)
+
+
+def test_T6_departure_a_tag_starts_only_with_an_absolute_measurement():
+    result = run(engine(), 2.0, lambda t, k: [(CAM0, 0.3 * t, 0.0, 0.0, 1e-3)])
+    assert estimates(result) == []
+
+
+def test_stale_tag_stops_drifting_and_keeps_publishing():
+    eng = engine()
+    result = run(eng, 5.0, lambda t, k: [(CAM2, 0.1 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
+    late = [es[0] for now, es in result if es and now > 1.0 + 1.0 + eng.stale_timeout + 0.1]
+    assert late and all(e.stale for e in late)
+    assert max(e.state[X] for e in late) - min(e.state[X] for e in late) < 1e-12
+    assert late[-1].covariance[X, X] > late[0].covariance[X, X]
+    assert all(e.state[VX] == 0 for e in late)
+
+
+def test_configuration_checks_and_topics():
+    with pytest.raises(FusionConfigError, match='two_d_mode'):
+        fusion_config(dict(UKF_TYCHO, two_d_mode=False))
+    with pytest.raises(FusionConfigError, match='vx'):
+        fusion_config(dict(UKF_TYCHO, odom2_config=[True] * 15))
+    config = fusion_config(UKF_TYCHO)
+    assert [s.differential for s in config.sensors] == [True, True, False]
+    assert config.sensor_timeout == pytest.approx(1 / 30.0)
+    assert tag_topic('camera_2/odom', 7) == '/camera_2/epuck_7/odom'

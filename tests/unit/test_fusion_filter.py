@@ -156,7 +156,10 @@ def test_T5c_without_inputs_every_tick_predicts_and_publishes_at_the_tick_time()
     assert len(published) >= len(quiet) // 2
     assert all(len(es) == 1 and es[0].stamp == pytest.approx(now) for now, es in published)
     moving = [es[0] for now, es in published]
-    assert moving[-1].state[X] > moving[0].state[X] + 0.1        # the velocity carries it on
+    # The estimated velocity carries the pose on (constant velocity, no acceleration left).
+    assert moving[0].state[VX] > 0.05
+    travelled = moving[-1].state[X] - moving[0].state[X]
+    assert travelled == pytest.approx(moving[0].state[VX] * (moving[-1].stamp - moving[0].stamp), rel=0.05)
 
 
 def test_T5d_lagged_single_input_outputs_on_about_half_the_ticks():

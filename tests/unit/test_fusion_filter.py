@@ -205,3 +205,32 @@ def test_configuration_checks_and_topics():
     assert [s.differential for s in config.sensors] == [True, True, False]
     assert config.sensor_timeout == pytest.approx(1 / 30.0)
     assert tag_topic('camera_2/odom', 7) == '/camera_2/epuck_7/odom'
+
+
+def test_wire_format_round_trips_through_genpy():
+    import io
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
+    from tycho_common.odometry import planar_odometry
+    from tycho_fusion.wire import odometry_bytes, parse_odometry, transforms_bytes
+    import rospy
+    covariance = [0.0] * 36
+    covariance[0], covariance[1], covariance[6], covariance[7], covariance[35], covariance[5] = 1e-4, 2e-5, 2e-5, 3e-4, 5e-3, 7e-6
+    msg = planar_odometry(rospy.Time(12, 345), 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance, (0.1, 0.01, 0.3),
+                          [float(i) for i in range(36)])
+    buff = io.BytesIO()
+    msg.serialize(buff)
+    pose = parse_odometry(buff.getvalue())
+    assert pose.stamp == pytest.approx(12.000000345) and pose.frame_id == 'odom'
+    assert (pose.x, pose.y, pose.yaw) == pytest.approx((1.5, -0.25, 2.5))
+    assert np.allclose(pose.covariance, [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])
+    ours = odometry_bytes(12, 345, 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance, (0.1, 0.01, 0.3),
+                          [float(i) for i in range(36)])
+    decoded = Odometry().deserialize(ours)
+    assert decoded.pose.pose.orientation.z == pytest.approx(msg.pose.pose.orientation.z)
+    assert list(decoded.twist.covariance) == list(msg.twist.covariance)
+    assert decoded.child_frame_id == 'base_link_3' and decoded.twist.twist.angular.z == pytest.approx(0.3)
+    tf = TFMessage().deserialize(transforms_bytes([(1, 2, 'odom', 'base_link_0', 0.5, 0.25, -1.0)]))
+    assert tf.transforms[0].child_frame_id == 'base_link_0' and tf.transforms[0].transform.translation.y == 0.25
+    with pytest.raises(ValueError):
+        parse_odometry(ours[:40])

@@ -1,7 +1,8 @@
 <launch>
   <!-- Tycho: the whole tracking system.
          roslaunch tycho_launchers multi_camera.launch [camera:=vimba|sim] [crop:=false]
-       Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer. -->
+       Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
+       of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
   <arg name="crop" default="false" doc="true: mask each image with its cropper calibration first"/>
   <arg name="calibration_dir"
@@ -10,6 +11,10 @@
   <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
        doc="ArUco detector parameters of the trackers"/>
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
+  <arg name="fusion" default="robot_localization"
+       doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
+  <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
+  <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
   <!-- Simulated arena only. -->
   <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
   <arg name="seed" default="0" doc="sim: random seed"/>
@@ -17,6 +22,7 @@
   <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="sim: pose of the calibration board (keep the value used at calibration)"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
   <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
+  <arg name="camera_outages" default="[]" doc="sim: cameras switched off, [[index, start s, end s], ...]"/>
 
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
     <arg name="scenario" value="robots"/>
@@ -26,7 +32,18 @@
     <arg name="arena_origin" value="$(arg arena_origin)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
+    <arg name="camera_outages" value="$(arg camera_outages)"/>
   </include>
+
+  <include if="$(eval fusion == 'robot_localization')" file="$(find tycho_launchers)/launch/ukf_chain.launch">
+    <arg name="tag" value="$(arg first_tag)"/>
+    <arg name="last_tag" value="$(arg last_tag)"/>
+  </include>
+  <node if="$(eval fusion == 'builtin')" pkg="tycho_fusion" type="fusion" name="fusion" output="screen"
+        clear_params="true">
+    <rosparam command="load" file="$(find tycho_launchers)/config/ukf_tycho.yaml"/>
+    <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
+  </node>
 
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
     <arg name="index" value="0"/>

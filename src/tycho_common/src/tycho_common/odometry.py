@@ -2,7 +2,13 @@
 and the simulator's ground truth, and the matching reader."""
 import math
 
+from geometry_msgs.msg import Quaternion
 from nav_msgs.msg import Odometry
+
+
+def yaw_quaternion(yaw):
+    """The rotation by `yaw` (rad) about z."""
+    return Quaternion(0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 def planar_odometry(stamp, frame_id, child_frame_id, x, y, yaw, pose_covariance=None,
@@ -18,8 +24,7 @@ def planar_odometry(stamp, frame_id, child_frame_id, x, y, yaw, pose_covariance=
     msg.child_frame_id = child_frame_id
     msg.pose.pose.position.x = x
     msg.pose.pose.position.y = y
-    msg.pose.pose.orientation.z = math.sin(yaw / 2.0)
-    msg.pose.pose.orientation.w = math.cos(yaw / 2.0)
+    msg.pose.pose.orientation = yaw_quaternion(yaw)
     if pose_covariance is not None:
         msg.pose.covariance = list(pose_covariance)
     if twist is not None:

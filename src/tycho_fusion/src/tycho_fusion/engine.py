@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from tycho_fusion.filter import POSE, VELOCITY, YAW, FilterBank, wrap
+from tycho_fusion.filter import POSE, VELOCITY, YAW, FilterBank
 
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
 _Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R')
@@ -47,8 +47,9 @@ class FusionEngine(object):
         self._previous = {}       # (sensor index, tag) → (stamp, x, y, yaw, covariance) for differentials
 
     def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
-        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw). Returns a problem text for a
-        dropped message, else None."""
+        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw, nested sequences). Returns a
+        problem text for a dropped message, else None. Called for every message: plain Python,
+        no numpy."""
         sensor = self.config.sensors[sensor_index]
         if stamp <= 0:
             return '%s: stamp 0 (unset); ignored' % sensor.topic
@@ -57,10 +58,10 @@ class FusionEngine(object):
         if last is not None and stamp < last:
             return '%s tag %d: stamp %.3f older than the previous %.3f; ignored' % (sensor.topic, tag_id, stamp, last)
         self._last_stamp[key] = stamp
-        covariance = np.asarray(covariance, np.float64).reshape(3, 3)
-        if not all(map(math.isfinite, (x, y, yaw))) or not np.all(np.isfinite(covariance)):
+        values = (x, y, yaw) + tuple(covariance[0]) + tuple(covariance[1]) + tuple(covariance[2])
+        if not all(map(math.isfinite, values)):
             return '%s tag %d: pose or covariance not finite; ignored' % (sensor.topic, tag_id)
-        positions = list(sensor.pose_positions)
+        positions = sensor.pose_positions
         if sensor.differential:
             previous = self._previous.get(key)
             self._previous[key] = (stamp, x, y, yaw, covariance)
@@ -72,23 +73,24 @@ class FusionEngine(object):
             # Motion in the previous pose's own frame, per second.
             c, s = math.cos(previous[3]), math.sin(previous[3])
             dx, dy = x - previous[1], y - previous[2]
-            velocity = np.array([(c * dx + s * dy) / dt, (-s * dx + c * dy) / dt,
-                                 float(wrap(yaw - previous[3])) / dt])
-            R = (covariance + previous[4]) * dt     # robot_localization's (C_cur + C_prev)·Δt
-            self._queue(tag_id, stamp, False, [VELOCITY[k] for k in positions], velocity[positions],
-                        R[np.ix_(positions, positions)])
+            velocity = ((c * dx + s * dy) / dt, (-s * dx + c * dy) / dt,
+                        math.remainder(yaw - previous[3], 2 * math.pi) / dt)
+            # robot_localization's (C_cur + C_prev)·Δt.
+            R = [[(covariance[a][b] + previous[4][a][b]) * dt for b in positions] for a in positions]
+            self._queue(tag_id, stamp, False, tuple(VELOCITY[k] for k in positions),
+                        [velocity[k] for k in positions], R)
         else:
             if frame_id != self.config.world_frame:
                 return '%s tag %d: frame %r is not %r; ignored' % (sensor.topic, tag_id, frame_id,
                                                                     self.config.world_frame)
-            pose = np.array([x, y, yaw])
-            self._queue(tag_id, stamp, True, [POSE[k] for k in positions], pose[positions],
-                        covariance[np.ix_(positions, positions)])
+            pose = (x, y, yaw)
+            self._queue(tag_id, stamp, True, tuple(POSE[k] for k in positions), [pose[k] for k in positions],
+                        [[covariance[a][b] for b in positions] for a in positions])
         return None
 
     def _queue(self, tag_id, stamp, absolute, indices, z, R):
         self._seq += 1
-        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, tuple(indices), z, R))
+        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, indices, z, R))
 
     def tick(self, now):
         """Processes what is due at `now`; returns the Estimates to publish."""

@@ -30,6 +30,34 @@ VARIANCE_FLOOR = 1e-9        # robot_localization's floor on measurement varianc
 LARGE_STEP = 1e5             # s; robot_localization replaces such a step (bag replay) by 0.01 s
 
 
+def inverse(S):
+    """Inverses of a stack (k, m, m) of small symmetric matrices. m ≤ 3 by explicit cofactors: the
+    fusion runs thousands of these a second, and LAPACK's per-call overhead (and its thread pool,
+    which spins) would cost far more than the arithmetic."""
+    m = S.shape[-1]
+    if m == 1:
+        return 1.0 / S
+    if m == 2:
+        a, b, c, d = S[:, 0, 0], S[:, 0, 1], S[:, 1, 0], S[:, 1, 1]
+        out = np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2)
+        return out / (a * d - b * c)[:, None, None]
+    if m == 3:
+        a = S
+        cof = np.empty_like(S)
+        cof[:, 0, 0] = a[:, 1, 1] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 1]
+        cof[:, 0, 1] = a[:, 0, 2] * a[:, 2, 1] - a[:, 0, 1] * a[:, 2, 2]
+        cof[:, 0, 2] = a[:, 0, 1] * a[:, 1, 2] - a[:, 0, 2] * a[:, 1, 1]
+        cof[:, 1, 0] = a[:, 1, 2] * a[:, 2, 0] - a[:, 1, 0] * a[:, 2, 2]
+        cof[:, 1, 1] = a[:, 0, 0] * a[:, 2, 2] - a[:, 0, 2] * a[:, 2, 0]
+        cof[:, 1, 2] = a[:, 0, 2] * a[:, 1, 0] - a[:, 0, 0] * a[:, 1, 2]
+        cof[:, 2, 0] = a[:, 1, 0] * a[:, 2, 1] - a[:, 1, 1] * a[:, 2, 0]
+        cof[:, 2, 1] = a[:, 0, 1] * a[:, 2, 0] - a[:, 0, 0] * a[:, 2, 1]
+        cof[:, 2, 2] = a[:, 0, 0] * a[:, 1, 1] - a[:, 0, 1] * a[:, 1, 0]
+        det = a[:, 0, 0] * cof[:, 0, 0] + a[:, 0, 1] * cof[:, 1, 0] + a[:, 0, 2] * cof[:, 2, 0]
+        return cof / det[:, None, None]
+    return np.linalg.inv(S)
+
+
 def wrap(angle):
     """Angles into [−π, π)."""
     return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
@@ -88,7 +116,7 @@ class FilterBank(object):
             innovation[:, k] = wrap(innovation[:, k])
         PHt = P[:, :, indices]                                   # (k, 8, m)
         S = PHt[:, indices, :] + R                               # (k, m, m)
-        K = np.linalg.solve(S, PHt.transpose(0, 2, 1)).transpose(0, 2, 1)   # P Hᵀ S⁻¹ (S symmetric)
+        K = PHt @ inverse(S)
         x = x + np.einsum('kij,kj->ki', K, innovation)
         x[:, YAW] = wrap(x[:, YAW])
         IKH = np.tile(np.eye(N), (len(rows), 1, 1))

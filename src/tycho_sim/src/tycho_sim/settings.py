@@ -22,6 +22,18 @@ def _resolution(value):
     return None if ok or value == [] else 'must be [width, height] in pixels, or [] for the calibrated size'
 
 
+def _outages(value):
+    ok = all(isinstance(o, list) and len(o) == 3 and isinstance(o[0], int) and not isinstance(o[0], bool)
+             and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in o[1:]) and o[1] <= o[2]
+             for o in value)
+    return None if ok else 'must be a list of [camera index, start s, end s]'
+
+
+def camera_out(outages, camera_index, sim_seconds):
+    """Whether camera `camera_index` is switched off at `sim_seconds` after the start."""
+    return any(index == camera_index and start <= sim_seconds < end for index, start, end in outages)
+
+
 SIM_PARAMS = (
     Param('scenario', 'robots', str, 'what is filmed: ' + ' | '.join(SCENARIOS), one_of(*SCENARIOS)),
     Param('robot_count', 20, int, 'number of e-pucks (robots and static scenarios)', non_negative),
@@ -42,6 +54,8 @@ SIM_PARAMS = (
     Param('arena_origin', [0.0, 0.0, 0.0], list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
     Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+    Param('camera_outages', [], list, 'cameras switched off: [[camera index, start s, end s], ...] in '
+          'simulated seconds since the start; an off camera publishes nothing', _outages),
 )
 
 

@@ -150,10 +150,10 @@ def test_T5c_without_inputs_every_tick_predicts_and_publishes_at_the_tick_time()
     eng = engine()
     result = run(eng, 3.0, lambda t, k: [(CAM2, 0.5 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
     quiet = [(now, es) for now, es in result if now > 2.05 and now < 1.0 + eng.stale_timeout + 1.0 - 0.05]
-    # A tick publishes when now − T_f ≥ 1/30 s: with ticks exactly 1/30 s apart rounding decides,
-    # as timer jitter does for robot_localization.
+    # Every tick publishes (robot_localization: only when now − T_f ≥ 1/30 s, which timer jitter
+    # decides for ticks 1/30 s apart).
     published = [(now, es) for now, es in quiet if es]
-    assert len(published) >= len(quiet) // 2
+    assert len(published) == len(quiet)
     assert all(len(es) == 1 and es[0].stamp == pytest.approx(now) for now, es in published)
     moving = [es[0] for now, es in published]
     # The estimated velocity carries the pose on (constant velocity, no acceleration left).
@@ -162,21 +162,23 @@ def test_T5c_without_inputs_every_tick_predicts_and_publishes_at_the_tick_time()
     assert travelled == pytest.approx(moving[0].state[VX] * (moving[-1].stamp - moving[0].stamp), rel=0.05)
 
 
-def test_T5d_lagged_single_input_outputs_on_about_half_the_ticks():
+def test_T5d_departure_lagged_input_is_fused_at_its_time_and_every_tick_publishes():
+    # robot_localization: output on about half the ticks, trailing the truth by the 80 ms latency.
     result = run(engine(), 10.0, lambda t, k: [(CAM2, 0.1 * t, 0.0, 0.0, 1e-6)] if k % 2 == 0 else [],
                  latency=0.080)
-    ticks = [es for now, es in result if now > 2.0]
-    share = sum(1 for es in ticks if es) / float(len(ticks))
-    assert 0.4 < share < 0.6
-    assert all(abs(es[0].stamp - now) < 1e-9 for now, es in result if now > 2.0 and es)
+    ticks = [(now, es) for now, es in result if now > 3.0]
+    assert all(len(es) == 1 and abs(es[0].stamp - now) < 1e-9 for now, es in ticks)
+    # Trailing by the latency would be 8 mm; extrapolating with the estimated velocity does better.
+    assert max(abs(es[0].state[X] - 0.1 * now) for now, es in ticks) < 5e-3
 
 
-def test_T5e_future_message_waits_and_blocks_prediction():
+def test_T5e_future_message_waits_for_its_time():
     eng = engine()
     eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6))
     assert len(eng.tick(1.0)) == 1
     eng.add(CAM2, 7, 1.5, 'odom', 1.1, 2, 0, cov(1e-6))
-    assert eng.tick(1.2) == []                      # queued for later: no predict-only step
+    (e,) = eng.tick(1.2)                            # an extrapolation; the message still waits
+    assert e.stamp == 1.2 and e.state[X] == pytest.approx(1.0, abs=1e-9)
     (e,) = eng.tick(1.5)
     assert e.stamp == 1.5 and e.state[X] == pytest.approx(1.1, abs=1e-5)
 

@@ -4,10 +4,15 @@ stepping and which tags publish on a tick — robot_localization's rules for thi
 
 Per tag, as robot_localization does per node: measurements wait in a queue until the tick at or after
 their stamp; each one predicts the filter from its time T_f to the stamp (none if the stamp is not
-later), then corrects; T_f never moves back. A tick with no queued measurement predicts to `now` once
-now − T_f ≥ sensor_timeout. A tag publishes when T_f advanced since its last output, stamped T_f.
+later), then corrects; T_f never moves back. A tag publishes when T_f advanced past its last output,
+stamped T_f; at most once per tick.
 
 Departures (all documented in the package README):
+- when a tag has had no output for sensor_timeout (no camera image arrived in time), the tick
+  publishes its state extrapolated to `now`, stamped `now`, without moving the filter there.
+  robot_localization moves the filter itself to `now`, and then fuses the images that arrive late
+  (camera latency is well over one 30 Hz tick) as if they were taken at `now`: its pose trails the
+  truth by the latency. Here a late image is fused at its own time;
 - a tag starts at its first absolute measurement (robot_localization would start a tag first seen
   by a differential camera at the origin);
 - a tag no camera has seen for `stale_timeout` stops drifting: velocities and accelerations go to
@@ -117,22 +122,24 @@ class FusionEngine(object):
                 angles = [k for k, i in enumerate(indices) if i == YAW]
                 self.bank.correct([row for row, _ in members], indices, [e.z for _, e in members],
                                   [e.R for _, e in members], angles)
-        idle = np.array([bool(self.initialised[row]) and not due[row] and not self.queues[row]
-                         for row in range(len(self.queues))], bool)
         going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
             self.frozen |= going_stale
-        waiting = idle & (now - self.filter_time >= self.config.sensor_timeout)
-        rows = np.flatnonzero(waiting)
-        if len(rows):
-            self.bank.predict(rows, now - self.filter_time[rows])
-            self.filter_time[rows] = now
         out = []
-        for row in np.flatnonzero(self.initialised & (self.filter_time > self.last_output)):
+        advanced = self.initialised & (self.filter_time > self.last_output)
+        for row in np.flatnonzero(advanced):
             self.last_output[row] = self.filter_time[row]
             out.append(Estimate(self.tag_ids[row], float(self.filter_time[row]), self.bank.x[row].copy(),
                                 self.bank.P[row].copy(), bool(self.frozen[row])))
+        # 0.9: a timer tick that comes a little early still counts as a whole tick.
+        late = self.initialised & ~advanced & (now - self.last_output >= 0.9 * self.config.sensor_timeout)
+        rows = np.flatnonzero(late)
+        if len(rows):
+            states, covariances = self.bank.predicted(rows, now - self.filter_time[rows])
+            self.last_output[rows] = now
+            out += [Estimate(self.tag_ids[row], float(now), x, P, bool(self.frozen[row]))
+                    for row, x, P in zip(rows, states, covariances)]
         return out
 
     def _start_tags(self, due):

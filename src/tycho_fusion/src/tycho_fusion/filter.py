@@ -79,6 +79,10 @@ class FilterBank(object):
 
     def predict(self, rows, dt):
         """Moves tags `rows` forward by dt (array, s; ≤ 0 leaves them unchanged)."""
+        self.x[rows], self.P[rows] = self.predicted(rows, dt)
+
+    def predicted(self, rows, dt):
+        """(x, P) of tags `rows` moved forward by dt, without changing the filters."""
         rows = np.asarray(rows)
         dt = np.where(np.asarray(dt, np.float64) > LARGE_STEP, 0.01, np.maximum(dt, 0.0))
         x = self.x[rows]
@@ -100,8 +104,7 @@ class FilterBank(object):
         F[:, VX, AX] = dt
         F[:, VY, AY] = dt
         P = F @ self.P[rows] @ F.transpose(0, 2, 1) + self.Q * dt[:, None, None]
-        self.x[rows] = new
-        self.P[rows] = 0.5 * (P + P.transpose(0, 2, 1))
+        return new, 0.5 * (P + P.transpose(0, 2, 1))
 
     def correct(self, rows, indices, z, R, angles=()):
         """Fuses measurements z (k, m) of state `indices` (m) with covariances R (k, m, m) into tags

@@ -47,3 +47,38 @@ def camera_errors(odom_messages, truths):
 
 def p95(values):
     return float(np.percentile(values, 95)) if len(values) else float('nan')
+
+
+class TruthTrack(object):
+    """One tag's ground truth, interpolated in time (yaw unwrapped)."""
+
+    def __init__(self, messages):
+        messages = sorted(messages, key=lambda m: m.header.stamp)
+        self.t = np.array([m.header.stamp.to_sec() for m in messages])
+        self.x = np.array([m.pose.pose.position.x for m in messages])
+        self.y = np.array([m.pose.pose.position.y for m in messages])
+        self.yaw = np.unwrap([yaw_of(m.pose.pose.orientation) for m in messages])
+
+    def covers(self, t):
+        return len(self.t) > 1 and self.t[0] <= t <= self.t[-1]
+
+    def at(self, t):
+        return (float(np.interp(t, self.t, self.x)), float(np.interp(t, self.t, self.y)),
+                float(np.interp(t, self.t, self.yaw)))
+
+
+def fused_errors(fused_messages, track):
+    """[(stamp, position error m, yaw error rad)] of fused odometry against a TruthTrack."""
+    out = []
+    for m in fused_messages:
+        t = m.header.stamp.to_sec()
+        if not track.covers(t):
+            continue
+        x, y, yaw = track.at(t)
+        out.append((t, math.hypot(m.pose.pose.position.x - x, m.pose.pose.position.y - y),
+                    abs(math.remainder(yaw_of(m.pose.pose.orientation) - yaw, 2 * math.pi))))
+    return out
+
+
+def rmse(values):
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float('nan')

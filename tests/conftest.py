@@ -3,6 +3,7 @@ own ROS_HOME and log directory; the test process is itself a rospy node (`ros` f
 roslaunch a test starts (`launch` fixture) is stopped, with its whole process group, when the test
 ends, pass or fail."""
 import os
+import subprocess
 import sys
 import tempfile
 
@@ -57,3 +58,24 @@ def launch(roscore, ros, ros_home):
     finally:
         launches.stop_all()
         clear_parameters(ros)
+
+
+ARENA_ORIGIN = (0.03, -0.02, 0.05)   # the simulated board: a little off centre and turned by 2.9°
+ORIGIN_ARG = '[%g,%g,%g]' % ARENA_ORIGIN
+
+
+@pytest.fixture(scope='session')
+def calibration_dir(roscore, ros, ros_home, tmp_path_factory):
+    """Runs transformer_calibration.launch camera:=sim once; the directory it wrote to."""
+    directory = str(tmp_path_factory.mktemp('calibration'))
+    launches = Launches(roscore, ros_home)
+    process = launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
+                             calibration_dir=directory, arena_origin=ORIGIN_ARG)
+    try:
+        process.wait(300)
+    except subprocess.TimeoutExpired:
+        pytest.fail('transformer_calibration.launch did not end by itself; see %s' % process.log_path)
+    finally:
+        launches.stop_all()
+        clear_parameters(ros)
+    return directory

@@ -2,7 +2,6 @@
 accuracy against ground truth."""
 import math
 import os
-import subprocess
 import time
 
 import numpy as np
@@ -10,35 +9,15 @@ import pytest
 import yaml
 
 from accuracy import camera_errors, p95, tags_in_view, truth_by_stamp
-from conftest import clear_parameters
-from rosharness import Launches
+from conftest import ARENA_ORIGIN, ORIGIN_ARG
 from topic_probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.world import arena_to_world, marker_corners_world
 
 pytestmark = pytest.mark.integration
 
-ARENA_ORIGIN = (0.03, -0.02, 0.05)   # the board: a little off centre and turned by 2.9°
-ORIGIN_ARG = '[%g,%g,%g]' % ARENA_ORIGIN
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
 ROBOTS = 20
-
-
-@pytest.fixture(scope='module')
-def calibration_dir(roscore, ros, ros_home, tmp_path_factory):
-    """Runs transformer_calibration.launch camera:=sim; the directory it wrote to."""
-    directory = str(tmp_path_factory.mktemp('calibration'))
-    launches = Launches(roscore, ros_home)
-    process = launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                             calibration_dir=directory, arena_origin=ORIGIN_ARG)
-    try:
-        process.wait(300)
-    except subprocess.TimeoutExpired:
-        pytest.fail('transformer_calibration.launch did not end by itself; see %s' % process.log_path)
-    finally:
-        launches.stop_all()
-        clear_parameters(ros)
-    return directory
 
 
 def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibration_dir):

@@ -82,17 +82,32 @@ def test_T1c_large_measurement_variance():
     assert 2.6e-3 < last.covariance[X, X] < 4.0e-3     # the textbook value, ≈ 3.3e-3
 
 
-def step_inputs(t, k):
-    x = 2.0 if k >= 90 else 1.0
-    return [(CAM0, 1.0, 2.0, 0.5, 1e-3), (CAM1, 5.0, -1.0, 0.5, 1e-3), (CAM2, x, 2.0, 0.5, 1e-6)]
+def step_inputs(size):
+    def inputs(t, k):
+        x = 1.0 + size if k >= 90 else 1.0
+        return [(CAM0, 1.0, 2.0, 0.5, 1e-3), (CAM1, 5.0, -1.0, 0.5, 1e-3), (CAM2, x, 2.0, 0.5, 1e-6)]
+    return inputs
+
+
+def after_step(result):
+    return [es[0] for now, es in result if es and es[0].stamp > 1.0 + 90 * TICK - 0.006]
 
 
 def test_T2_step_in_the_absolute_pose():
-    result = run(engine(), 5.0, step_inputs)
-    after = [es[0] for now, es in result if es and es[0].stamp > 1.0 + 90 * TICK - 0.006]
-    assert after[0].state[X] >= 1.9994
-    assert all(abs(e.state[X] - 2.0) < 1e-5 for e in after[1:])
+    after = after_step(run(engine(), 5.0, step_inputs(0.03)))
+    assert after[0].state[X] >= 1.0 + 0.03 * 0.9994
+    assert all(abs(e.state[X] - 1.03) < 1e-5 for e in after[1:])
     assert max(abs(e.state[VX]) + abs(e.state[VY]) for e in after) < 2e-3
+
+
+def test_T2_departure_an_impossible_jump_is_rejected_then_restarts_the_tag():
+    # robot_localization follows a 1 m jump at once; a robot cannot move 1 m in 1/30 s, so the first
+    # poses are taken for a misread tag, and the tag starts again at the new place after 8 of them.
+    eng = engine()
+    after = after_step(run(eng, 5.0, step_inputs(1.0)))
+    assert all(abs(e.state[X] - 1.0) < 1e-3 for e in after[:7])
+    assert all(abs(e.state[X] - 2.0) < 1e-5 for e in after[9:])
+    assert eng.rejected >= 8
 
 
 def motion(v=0.5, w=0.2):
@@ -146,30 +161,31 @@ def test_T5a_b_stamps_zero_and_older_are_ignored():
     assert 'frame' in eng.add(CAM2, 7, 1.1, '/odom', 1, 2, 0, cov(1e-6))
 
 
-def test_T5c_without_inputs_every_tick_predicts_and_publishes_at_the_tick_time():
+def test_T5c_departure_without_inputs_predictions_stop_then_the_tag_is_held():
     eng = engine()
-    result = run(eng, 3.0, lambda t, k: [(CAM2, 0.5 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
-    quiet = [(now, es) for now, es in result if now > 2.05 and now < 1.0 + eng.stale_timeout + 1.0 - 0.05]
-    # Every tick publishes (robot_localization: only when now − T_f ≥ 1/30 s, which timer jitter
-    # decides for ticks 1/30 s apart).
-    published = [(now, es) for now, es in quiet if es]
-    assert len(published) == len(quiet)
-    assert all(len(es) == 1 and es[0].stamp == pytest.approx(now) for now, es in published)
-    moving = [es[0] for now, es in published]
-    # The estimated velocity carries the pose on (constant velocity, no acceleration left).
-    assert moving[0].state[VX] > 0.05
-    travelled = moving[-1].state[X] - moving[0].state[X]
-    assert travelled == pytest.approx(moving[0].state[VX] * (moving[-1].stamp - moving[0].stamp), rel=0.05)
+    result = run(eng, 4.0, lambda t, k: [(CAM2, 0.5 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
+    last_image = 1.0 + 29 * TICK - 0.005
+    outputs = [e for _, es in result for e in es if e.stamp > last_image]
+    # Up to two periods of prediction on the images' time line, carried by the velocity …
+    predicted = [e for e in outputs if not e.stale]
+    assert len(predicted) == 2 and predicted[-1].stamp - last_image <= 2 * TICK + 1e-9
+    assert predicted[-1].state[X] > predicted[0].state[X] > 0.5 * (last_image - 1.0) - 1e-3
+    # … then, once no image came for stale_timeout, the tag is held in place at every tick.
+    held = [e for e in outputs if e.stale]
+    assert held and held[0].stamp >= last_image + eng.stale_timeout
+    assert len(held) >= int((4.0 - 1.0 - eng.stale_timeout - 1.0) / TICK) - 1
+    assert max(e.state[X] for e in held) - min(e.state[X] for e in held) < 1e-12
 
 
-def test_T5d_departure_lagged_input_is_fused_at_its_time_and_every_tick_publishes():
+def test_T5d_departure_lagged_input_is_fused_at_its_time():
     # robot_localization: output on about half the ticks, trailing the truth by the 80 ms latency.
+    # Here: about every tick, stamped on the images' time line, at the true positions.
     result = run(engine(), 10.0, lambda t, k: [(CAM2, 0.1 * t, 0.0, 0.0, 1e-6)] if k % 2 == 0 else [],
                  latency=0.080)
     ticks = [(now, es) for now, es in result if now > 3.0]
-    assert all(len(es) == 1 and abs(es[0].stamp - now) < 1e-9 for now, es in ticks)
-    # Trailing by the latency would be 8 mm; extrapolating with the estimated velocity does better.
-    assert max(abs(es[0].state[X] - 0.1 * now) for now, es in ticks) < 5e-3
+    assert sum(1 for _, es in ticks if es) >= 0.9 * len(ticks)
+    assert all(0.06 < now - es[0].stamp < 0.13 for now, es in ticks if es)
+    assert max(abs(es[0].state[X] - 0.1 * es[0].stamp) for now, es in ticks if es) < 2e-3   # trailing: 8 mm
 
 
 def test_T5e_future_message_waits_for_its_time():
@@ -177,8 +193,8 @@ def test_T5e_future_message_waits_for_its_time():
     eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6))
     assert len(eng.tick(1.0)) == 1
     eng.add(CAM2, 7, 1.5, 'odom', 1.1, 2, 0, cov(1e-6))
-    (e,) = eng.tick(1.2)                            # an extrapolation; the message still waits
-    assert e.stamp == 1.2 and e.state[X] == pytest.approx(1.0, abs=1e-9)
+    (e,) = eng.tick(1.2)                            # a prediction; the message still waits
+    assert e.stamp == pytest.approx(1.0 + TICK) and e.state[X] == pytest.approx(1.0, abs=1e-9)
     (e,) = eng.tick(1.5)
     assert e.stamp == 1.5 and e.state[X] == pytest.approx(1.1, abs=1e-5)
 

@@ -8,11 +8,19 @@ later), then corrects; T_f never moves back. A tag publishes when T_f advanced p
 stamped T_f; at most once per tick.
 
 Departures (all documented in the package README):
-- when a tag has had no output for sensor_timeout (no camera image arrived in time), the tick
-  publishes its state extrapolated to `now`, stamped `now`, without moving the filter there.
-  robot_localization moves the filter itself to `now`, and then fuses the images that arrive late
-  (camera latency is well over one 30 Hz tick) as if they were taken at `now`: its pose trails the
-  truth by the latency. Here a late image is fused at its own time;
+- between images the tick publishes predictions on the images' time line: at one output period
+  after the last output, at most EXTRAPOLATION periods beyond the newest image, without moving the
+  filter. robot_localization instead moves the filter to `now` when no image is queued, and then
+  fuses the images that arrive late (camera latency is well over one 30 Hz tick) as if they had
+  been taken at `now`: its pose trails the truth by the latency. Here a late image is fused at its
+  own time, and the output stays 30 Hz and about one camera latency behind `now`;
+- an absolute measurement older than the filter's time (it arrived after a newer image of another
+  camera) is carried forward to that time with the filter's velocity before it is fused;
+- physically impossible measurements are rejected (robot_localization's rejection thresholds are
+  off in this configuration): an absolute pose farther from the prediction than jump_distance +
+  max_speed × (time since the tag's last accepted pose) — a misread tag ID that puts a tag on
+  another robot — and a differential velocity above max_speed or max_turn_rate. After
+  RESTART_AFTER such poses in a row the tag starts again at the newest one;
 - a tag starts at its first absolute measurement (robot_localization would start a tag first seen
   by a differential camera at the origin);
 - a tag no camera has seen for `stale_timeout` stops drifting: velocities and accelerations go to
@@ -25,8 +33,13 @@ import math
 
 import numpy as np
 
+from tycho_fusion import filter as state
 from tycho_fusion.filter import POSE, VELOCITY, YAW, FilterBank
 
+X_, Y_, VX_, VY_, VYAW_ = state.X, state.Y, state.VX, state.VY, state.VYAW
+
+EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
+RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
 _Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R')
 
@@ -34,13 +47,17 @@ _Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R')
 class FusionEngine(object):
     """All tags of one fusion: add() measurements as they arrive, tick() at the output frequency."""
 
-    def __init__(self, config, tag_ids, stale_timeout=1.0):
+    def __init__(self, config, tag_ids, stale_timeout=1.0, jump_distance=0.05, max_speed=0.5, max_turn_rate=10.0):
         self.config = config
         self.tag_ids = list(tag_ids)
         self.row = {tag: i for i, tag in enumerate(self.tag_ids)}
         n = len(self.tag_ids)
         self.bank = FilterBank(n, config.process_noise, config.initial_covariance)
         self.stale_timeout = stale_timeout
+        self.jump_distance, self.max_speed, self.max_turn_rate = jump_distance, max_speed, max_turn_rate
+        self.last_pose_time = np.full(n, -np.inf)
+        self.rejected_in_a_row = np.zeros(n, int)
+        self.rejected = 0
         self.filter_time = np.zeros(n)
         self.initialised = np.zeros(n, bool)
         self.frozen = np.zeros(n, bool)
@@ -80,6 +97,10 @@ class FusionEngine(object):
             dx, dy = x - previous[1], y - previous[2]
             velocity = ((c * dx + s * dy) / dt, (-s * dx + c * dy) / dt,
                         math.remainder(yaw - previous[3], 2 * math.pi) / dt)
+            if math.hypot(velocity[0], velocity[1]) > self.max_speed or abs(velocity[2]) > self.max_turn_rate:
+                self.rejected += 1
+                return '%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) since its previous pose; ' \
+                    'a misread tag? Ignored' % (sensor.topic, tag_id, math.hypot(velocity[0], velocity[1]), velocity[2])
             # robot_localization's (C_cur + C_prev)·Δt.
             R = [[(covariance[a][b] + previous[4][a][b]) * dt for b in positions] for a in positions]
             self._queue(tag_id, stamp, False, tuple(VELOCITY[k] for k in positions),
@@ -101,7 +122,9 @@ class FusionEngine(object):
         """Processes what is due at `now`; returns the Estimates to publish."""
         due = []
         for row, queue in enumerate(self.queues):
-            ready = sorted((e for e in queue if e.time <= now), key=lambda e: (e.time, e.seq))
+            # Equal stamps: velocities first, then the absolute pose, so the pose of an image time is
+            # the absolute camera's (robot_localization leaves the order of equal stamps undefined).
+            ready = sorted((e for e in queue if e.time <= now), key=lambda e: (e.time, e.absolute, e.seq))
             if ready:
                 self.queues[row] = [e for e in queue if e.time > now]
             due.append(ready)
@@ -120,8 +143,18 @@ class FusionEngine(object):
                 groups.setdefault(entry.indices, []).append((row, entry))
             for indices, members in groups.items():
                 angles = [k for k, i in enumerate(indices) if i == YAW]
-                self.bank.correct([row for row, _ in members], indices, [e.z for _, e in members],
-                                  [e.R for _, e in members], angles)
+                member_rows = np.array([row for row, _ in members])
+                z = np.array([e.z for _, e in members], np.float64)
+                R = np.array([e.R for _, e in members], np.float64)
+                if members[0][1].absolute:
+                    times = np.array([e.time for _, e in members])
+                    z, R = self._carried_forward(member_rows, indices, z, R, self.filter_time[member_rows] - times)
+                    keep = self._plausible(member_rows, indices, z, times)
+                    member_rows, z, R = member_rows[keep], z[keep], R[keep]
+                    if not len(member_rows):
+                        continue
+                    self.last_pose_time[member_rows] = np.maximum(self.last_pose_time[member_rows], times[keep])
+                self.bank.correct(member_rows, indices, z, R, angles)
         going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
@@ -132,15 +165,60 @@ class FusionEngine(object):
             self.last_output[row] = self.filter_time[row]
             out.append(Estimate(self.tag_ids[row], float(self.filter_time[row]), self.bank.x[row].copy(),
                                 self.bank.P[row].copy(), bool(self.frozen[row])))
-        # 0.9: a timer tick that comes a little early still counts as a whole tick.
-        late = self.initialised & ~advanced & (now - self.last_output >= 0.9 * self.config.sensor_timeout)
-        rows = np.flatnonzero(late)
+        period = self.config.sensor_timeout
+        # 0.9: a timer tick that comes a little early still counts as a whole period.
+        due_output = self.initialised & ~advanced & (now - self.last_output >= 0.9 * period)
+        # Predictions continue the images' time line; a tag that no camera sees any more (frozen) is
+        # held in place at `now`.
+        target = np.where(self.frozen, now, self.last_output + period)
+        reachable = self.frozen | (target - self.filter_time <= EXTRAPOLATION * period + 1e-9)
+        rows = np.flatnonzero(due_output & reachable & (target <= now + 1e-9))
         if len(rows):
-            states, covariances = self.bank.predicted(rows, now - self.filter_time[rows])
-            self.last_output[rows] = now
-            out += [Estimate(self.tag_ids[row], float(now), x, P, bool(self.frozen[row]))
-                    for row, x, P in zip(rows, states, covariances)]
+            times = target[rows]
+            states, covariances = self.bank.predicted(rows, times - self.filter_time[rows])
+            self.last_output[rows] = times
+            out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.frozen[row]))
+                    for row, t, x, P in zip(rows, times, states, covariances)]
         return out
+
+    def _carried_forward(self, rows, indices, z, R, lag):
+        """Absolute measurements taken `lag` s before their filter's time (they arrived after a newer
+        image of another camera) moved to that time with the filter's own velocity, their variance
+        grown by Q·lag. robot_localization fuses them unmoved: a pose from 100 ms ago pulls a moving
+        robot back by its speed × 100 ms."""
+        lagging = lag > 0
+        if not np.any(lagging):
+            return z, R
+        full = np.zeros((len(rows), 3))
+        full[:, [POSE.index(i) for i in indices]] = z
+        x = self.bank.x[rows]
+        c, s = np.cos(x[:, YAW]), np.sin(x[:, YAW])
+        dt = np.where(lagging, lag, 0.0)
+        full[:, 0] += (c * x[:, VX_] - s * x[:, VY_]) * dt
+        full[:, 1] += (s * x[:, VX_] + c * x[:, VY_]) * dt
+        full[:, 2] += x[:, VYAW_] * dt
+        q = self.config.process_noise[np.ix_(indices, indices)]
+        return full[:, [POSE.index(i) for i in indices]], R + q[None] * dt[:, None, None]
+
+    def _plausible(self, rows, indices, z, times):
+        """Which absolute poses are within reach of their tag's prediction; a tag whose poses were
+        rejected RESTART_AFTER times in a row starts again at this one."""
+        if X_ not in indices or Y_ not in indices:
+            return np.ones(len(rows), bool)
+        x = self.bank.x[rows]
+        distance = np.hypot(z[:, indices.index(X_)] - x[:, X_], z[:, indices.index(Y_)] - x[:, Y_])
+        reach = self.jump_distance + self.max_speed * np.maximum(times - self.last_pose_time[rows], 0.0)
+        keep = distance <= reach
+        self.rejected += int(np.sum(~keep))
+        self.rejected_in_a_row[rows] = np.where(keep, 0, self.rejected_in_a_row[rows] + 1)
+        restart = ~keep & (self.rejected_in_a_row[rows] >= RESTART_AFTER)
+        if np.any(restart):
+            rows_restart = rows[restart]
+            self.bank.initialise(rows_restart, z[restart][:, [indices.index(i) for i in POSE]],
+                                 np.tile(np.eye(3) * 1e-6, (len(rows_restart), 1, 1)))
+            self.rejected_in_a_row[rows_restart] = 0
+            self.last_pose_time[rows_restart] = times[restart]
+        return keep
 
     def _start_tags(self, due):
         """Initialises tags at their first due absolute measurement (earlier differential ones are
@@ -154,6 +232,7 @@ class FusionEngine(object):
                     self.initialised[row] = True
                     self.filter_time[row] = entry.time
                     self.last_measurement[row] = entry.time
+                    self.last_pose_time[row] = entry.time
                     due[row] = entries[k + 1:]
                     break
             else:

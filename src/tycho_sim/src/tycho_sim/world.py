@@ -17,6 +17,9 @@ MARKER_SIZE = 0.04         # m, black-bordered ArUco marker
 TAG_SIZE = 0.05            # m, marker plus 0.5 cm white margin
 EPUCK_RADIUS = 0.035       # m, 7 cm body
 MAX_SPEED = 0.13           # m/s, e-puck top speed
+# The arena's own limits (ukf_tycho.yaml acceleration_limits): 1.3 m/s², 3.4 rad/s².
+MAX_ACCELERATION = 1.3
+MAX_TURN_ACCELERATION = 3.4
 ROBOT_CLEARANCE = 0.01     # m kept between two bodies
 SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary')
 
@@ -133,8 +136,9 @@ class Static(object):
 
 
 class RandomWalk(object):
-    """Seeded random walk of e-pucks: runs of random speed (≤ MAX_SPEED) and turn rate; a robot whose
-    next step would leave the area or come too close to another turns on the spot instead."""
+    """Seeded random walk of e-pucks: runs of random speed (≤ MAX_SPEED) and turn rate, reached with
+    limited accelerations; a robot whose next step would leave the area or come too close to another
+    stops and turns on the spot instead."""
 
     def __init__(self, area_size, seed, max_speed=MAX_SPEED):
         self.half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
@@ -156,8 +160,12 @@ class RandomWalk(object):
             if plan is None or plan['left'] <= 0:
                 plan = self.plans[index] = self._new_plan(blocked=False)
             plan['left'] -= dt
-            yaw = body.yaw + plan['turn'] * dt
-            target = positions[index] + plan['speed'] * dt * np.array([math.cos(yaw), math.sin(yaw)])
+            current = math.hypot(body.vx, body.vy)
+            speed = current + float(np.clip(plan['speed'] - current, -MAX_ACCELERATION * dt, MAX_ACCELERATION * dt))
+            turn = body.omega + float(np.clip(plan['turn'] - body.omega, -MAX_TURN_ACCELERATION * dt,
+                                              MAX_TURN_ACCELERATION * dt))
+            yaw = body.yaw + turn * dt
+            target = positions[index] + speed * dt * np.array([math.cos(yaw), math.sin(yaw)])
             others = np.delete(positions, index, axis=0)
             free = np.all(np.abs(target) <= self.half) and (
                 len(others) == 0 or np.min(np.hypot(*(others - target).T)) >= min_distance)
@@ -167,7 +175,7 @@ class RandomWalk(object):
                 if plan['speed'] > 0:
                     plan = self.plans[index] = self._new_plan(blocked=True)
             body.vx, body.vy = (target - positions[index]) / dt
-            body.omega = plan['turn']
+            body.omega = turn
             body.x, body.y, body.yaw = target[0], target[1], wrap_angle(yaw)
             positions[index] = target
 

@@ -1,0 +1,89 @@
+"""The whole system on the simulated arena with the built-in fusion: accuracy of every robot's fused
+pose, and losing camera 2."""
+import math
+import time
+
+import numpy as np
+import pytest
+
+from accuracy import TruthTrack, fused_errors, rmse
+from conftest import ORIGIN_ARG
+from topic_probe import TopicRecorder
+
+pytestmark = pytest.mark.integration
+ROBOTS = 20
+# This 2-core machine cannot run the simulator and three full-frame trackers at 15 fps (frames are
+# dropped, images arrive 0.2–0.4 s late and out of order between cameras): the arena runs at half
+# speed on simulated time, as a real-time system would run on adequate hardware.
+SLOW = {'use_sim_time': 'true', 'real_time_factor': 0.5}
+
+
+def record_run(ros, launch, calibration_dir, seconds, **args):
+    """Runs multi_camera.launch camera:=sim fusion:=builtin; returns (recorded, tracks)."""
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import CameraInfo
+    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
+    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
+    topics['/camera_2/camera/camera_info'] = CameraInfo
+    recorder = TopicRecorder(ros, topics)
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+                 calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, **args)
+    recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 90,
+                        'fused output for every robot')
+    time.sleep(seconds)
+    recorded = recorder.stop()
+    tracks = {j: TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j]) for j in range(ROBOTS)}
+    return recorded, tracks
+
+
+def fused(recorded, j):
+    return recorded['/epuck_%d/odometry/filtered' % j]
+
+
+def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
+    recorded, tracks = record_run(ros, launch, calibration_dir, 30.0, seed=21, **SLOW)
+    assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
+    positions, yaws = [], []
+    for j in range(ROBOTS):
+        errors = fused_errors(fused(recorded, j), tracks[j])
+        assert len(errors) > 300, j
+        positions += [e[1] for e in errors]
+        yaws += [e[2] for e in errors]
+        assert max(e[1] for e in errors) < 0.05, 'tag %d reported %.3f m from its robot' % (j, max(e[1] for e in errors))
+    print('fused, default preset: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm; yaw RMSE %.2f deg'
+          % (rmse(positions) * 1e3, np.percentile(positions, 95) * 1e3, max(positions) * 1e3,
+             math.degrees(rmse(yaws))))
+    assert rmse(positions) <= 3e-3
+    assert math.degrees(rmse(yaws)) <= 1.0
+    for j in range(ROBOTS):
+        msg = fused(recorded, j)[-1]
+        assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link_%d' % j
+
+
+def test_losing_camera_2(ros, launch, calibration_dir):
+    # Simulated seconds: camera 2 off for 10 s, back, then off for 60 s.
+    recorded, tracks = record_run(ros, launch, calibration_dir, 105.0, seed=22,
+                                  camera_outages='[[2,25,35],[2,45,105]]')
+    info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
+    gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
+    assert len(gaps) == 2, gaps
+    (off1, on1), (off2, _) = gaps
+    assert 8.0 < on1 - off1 < 13.0
+    for j in range(ROBOTS):
+        messages = fused(recorded, j)
+        stamps = np.array([m.header.stamp.to_sec() for m in messages])
+        during = stamps[(stamps > off1) & (stamps < on1)]
+        assert len(during) and np.max(np.diff(np.concatenate([[off1], during, [on1]]))) <= 0.1, j
+        for m in messages:
+            values = [m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
+                      m.pose.pose.orientation.w] + list(m.pose.covariance)
+            assert all(map(math.isfinite, values)), 'NaN in tag %d output' % j
+        errors = fused_errors(messages, tracks[j])
+        assert max(e[2] for e in errors) < math.radians(30), 'tag %d yaw flipped' % j
+        outage = [e[1] for e in errors if off1 < e[0] < on1]
+        assert max(outage) < 0.05, 'tag %d: %.3f m off while camera 2 was out' % (j, max(outage))
+        back = [e[1] for e in errors if on1 + 1.0 < e[0] < off2]
+        assert np.percentile(back, 95) <= 3e-3, 'tag %d: %.2f mm after camera 2 returned' % (j, np.percentile(back, 95) * 1e3)
+        long_outage = [e[1] for e in errors if e[0] > off2 + 1.0]
+        print('tag %2d: max error %.1f mm in the 10 s outage, %.1f mm in the 60 s one' % (
+            j, max(outage) * 1e3, max(long_outage) * 1e3 if long_outage else float('nan')))

@@ -62,8 +62,8 @@ def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
 
 def test_losing_camera_2(ros, launch, calibration_dir):
     # Simulated seconds: camera 2 off for 10 s, back, then off for 60 s.
-    recorded, tracks = record_run(ros, launch, calibration_dir, 105.0, seed=22,
-                                  camera_outages='[[2,25,35],[2,45,105]]')
+    recorded, tracks = record_run(ros, launch, calibration_dir, 215.0, seed=22,
+                                  camera_outages='[[2,25,35],[2,45,105]]', **SLOW)
     info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
     gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
     assert len(gaps) == 2, gaps

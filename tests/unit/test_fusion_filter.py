@@ -131,7 +131,9 @@ def test_T3_constant_motion_is_tracked():
         assert abs(e.state[X] - x) < 1e-3 and abs(e.state[Y] - y) < 1e-3
         assert abs(math.remainder(e.state[YAW] - yaw, 2 * math.pi)) < 1e-3
         assert abs(e.state[VX] - 0.5) < 1e-3 and abs(e.state[VYAW] - 0.2) < 1e-3
-    assert later[-1].state[VY] == pytest.approx(0.5 * 0.2 * TICK / 2, abs=2e-3)
+    # robot_localization has vy ≈ +v·ω·Δt/2 (the chord of each step); here the displacement is
+    # taken half-way through the turn.
+    assert abs(later[-1].state[VY]) < 2e-4
 
 
 def test_T4_losing_the_absolute_input_never_flips_or_diverges():

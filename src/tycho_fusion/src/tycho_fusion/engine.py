@@ -26,6 +26,9 @@ Departures (all documented in the package README):
 - a tag no camera has seen for `stale_timeout` stops drifting: velocities and accelerations go to
   zero, the pose stays, its covariance keeps growing with Q·Δt, and it is published at every tick,
   stamped with the tick time;
+- a differential camera's displacement is turned into the body frame with the filter's heading
+  rather than that camera's previous one, so that without the absolute camera the dead-reckoned path
+  follows the cameras' positions instead of bending with a heading error;
 - duplicate stamps on a differential topic (Δt = 0) are skipped instead of fusing infinities.
 """
 import collections
@@ -41,7 +44,7 @@ X_, Y_, VX_, VY_, VYAW_ = state.X, state.Y, state.VX, state.VY, state.VYAW
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
-_Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R')
+_Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R half_turn')
 
 
 class FusionEngine(object):
@@ -92,11 +95,11 @@ class FusionEngine(object):
             dt = stamp - previous[0]
             if dt <= 0:
                 return None
-            # Motion in the previous pose's own frame, per second.
-            c, s = math.cos(previous[3]), math.sin(previous[3])
-            dx, dy = x - previous[1], y - previous[2]
-            velocity = ((c * dx + s * dy) / dt, (-s * dx + c * dy) / dt,
-                        math.remainder(yaw - previous[3], 2 * math.pi) / dt)
+            # Motion per second in the world frame; it is turned into the body frame with the
+            # filter's own heading, half-way through the turn, when fused (robot_localization uses
+            # this camera's previous heading: its heading error bends the dead-reckoned path).
+            turn = math.remainder(yaw - previous[3], 2 * math.pi)
+            velocity = ((x - previous[1]) / dt, (y - previous[2]) / dt, turn / dt)
             if math.hypot(velocity[0], velocity[1]) > self.max_speed or abs(velocity[2]) > self.max_turn_rate:
                 self.rejected += 1
                 return '%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) since its previous pose; ' \
@@ -104,7 +107,7 @@ class FusionEngine(object):
             # robot_localization's (C_cur + C_prev)·Δt.
             R = [[(covariance[a][b] + previous[4][a][b]) * dt for b in positions] for a in positions]
             self._queue(tag_id, stamp, False, tuple(VELOCITY[k] for k in positions),
-                        [velocity[k] for k in positions], R)
+                        [velocity[k] for k in positions], R, turn / 2)
         else:
             if frame_id != self.config.world_frame:
                 return '%s tag %d: frame %r is not %r; ignored' % (sensor.topic, tag_id, frame_id,
@@ -114,9 +117,9 @@ class FusionEngine(object):
                         [[covariance[a][b] for b in positions] for a in positions])
         return None
 
-    def _queue(self, tag_id, stamp, absolute, indices, z, R):
+    def _queue(self, tag_id, stamp, absolute, indices, z, R, half_turn=0.0):
         self._seq += 1
-        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, indices, z, R))
+        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, indices, z, R, half_turn))
 
     def tick(self, now):
         """Processes what is due at `now`; returns the Estimates to publish."""
@@ -146,6 +149,8 @@ class FusionEngine(object):
                 member_rows = np.array([row for row, _ in members])
                 z = np.array([e.z for _, e in members], np.float64)
                 R = np.array([e.R for _, e in members], np.float64)
+                if not members[0][1].absolute and VX_ in indices and VY_ in indices:
+                    z, R = self._to_body_frame(member_rows, indices, z, R, [e.half_turn for _, e in members])
                 if members[0][1].absolute:
                     times = np.array([e.time for _, e in members])
                     z, R = self._carried_forward(member_rows, indices, z, R, self.filter_time[member_rows] - times)
@@ -180,6 +185,18 @@ class FusionEngine(object):
             out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.frozen[row]))
                     for row, t, x, P in zip(rows, times, states, covariances)]
         return out
+
+    def _to_body_frame(self, rows, indices, z, R, half_turn):
+        """World-frame velocities (and their covariances) in each tag's body frame, taken half-way
+        through the measured turn (no chord effect)."""
+        a, b = indices.index(VX_), indices.index(VY_)
+        yaw = self.bank.x[rows, YAW] - np.asarray(half_turn)
+        c, s = np.cos(yaw), np.sin(yaw)
+        z = z.copy()
+        z[:, a], z[:, b] = c * z[:, a] + s * z[:, b], -s * z[:, a] + c * z[:, b]
+        turn = np.tile(np.eye(len(indices)), (len(rows), 1, 1))
+        turn[:, a, a], turn[:, a, b], turn[:, b, a], turn[:, b, b] = c, s, -s, c
+        return z, turn @ R @ turn.transpose(0, 2, 1)
 
     def _carried_forward(self, rows, indices, z, R, lag):
         """Absolute measurements taken `lag` s before their filter's time (they arrived after a newer

@@ -1,0 +1,82 @@
+"""The launch tree as roslaunch reads it (no ROS master, no robot_localization needed)."""
+import os
+
+import pytest
+import roslaunch.config
+import rospkg
+import yaml
+
+LAUNCHERS = rospkg.RosPack().get_path('tycho_launchers')
+
+
+def load(launch_file, **args):
+    argv = ['%s:=%s' % kv for kv in args.items()]
+    return roslaunch.config.load_config_default([(os.path.join(LAUNCHERS, 'launch', launch_file), argv)], None,
+                                                verbose=False)
+
+
+def ukf_keys():
+    with open(os.path.join(LAUNCHERS, 'config', 'ukf_tycho.yaml')) as stream:
+        return yaml.safe_load(stream)
+
+
+def test_fifty_robot_localization_nodes_with_their_parameters_and_remaps():
+    config = load('multi_camera.launch', camera='sim')
+    ukf = [n for n in config.nodes if n.type == 'ukf_localization_node']
+    assert len(ukf) == 50
+    expected = ukf_keys()
+    for j in range(50):
+        (node,) = [n for n in ukf if n.namespace == '/epuck_%d/' % j]
+        assert (node.package, node.name) == ('robot_localization', 'ukf_se')
+        assert set(map(tuple, node.remap_args)) == {('camera_%d/odom' % i, '/camera_%d/epuck_%d/odom' % (i, j)) for i in range(3)}
+        prefix = '/epuck_%d/ukf_se/' % j
+        params = {k[len(prefix):]: p.value for k, p in config.params.items() if k.startswith(prefix)}
+        assert params.pop('base_link_frame') == 'base_link_%d' % j
+        assert params == {k: v for k, v in expected.items() if k != 'base_link_frame'}
+        assert '/epuck_%d/ukf_se/' % j in config.clear_params
+
+
+def test_ukf_yaml_has_every_key_of_the_original():
+    keys = ukf_keys()
+    assert keys['frequency'] == 30 and keys['two_d_mode'] is True
+    assert [keys['odom%d_differential' % i] for i in range(3)] == [True, True, False]
+    for i in range(3):
+        assert keys['odom%d' % i] == 'camera_%d/odom' % i
+        assert keys['odom%d_config' % i] == [True, True, False, False, False, True] + [False] * 9
+    assert len(keys['process_noise_covariance']) == 225 and keys['process_noise_covariance'][0] == 0.05
+    assert all(isinstance(v, float) for v in keys['initial_estimate_covariance'])
+    assert keys['initial_estimate_covariance'][16] == pytest.approx(1e-9)
+    assert (keys['alpha'], keys['kappa'], keys['beta']) == (0.001, 0, 2)
+    assert keys['acceleration_limits'] == [1.3, 0.0, 0.0, 0.0, 0.0, 3.4]
+
+
+def test_builtin_fusion_replaces_them_with_one_node():
+    config = load('multi_camera.launch', camera='sim', fusion='builtin', first_tag=0, last_tag=19)
+    assert not [n for n in config.nodes if n.type == 'ukf_localization_node']
+    (fusion,) = [n for n in config.nodes if n.package == 'tycho_fusion']
+    assert config.params['/fusion/tags'].value == list(range(20))
+    assert config.params['/fusion/odom2_differential'].value is False
+
+
+def test_tag_range_and_camera_pipelines():
+    config = load('multi_camera.launch', camera='sim', first_tag=3, last_tag=7)
+    assert sorted(n.namespace for n in config.nodes if n.type == 'ukf_localization_node') == \
+        ['/epuck_%d/' % j for j in range(3, 8)]
+    names = {n.namespace + n.name for n in config.nodes}
+    for i in range(3):
+        assert {'/camera_%d/tracker' % i, '/camera_%d/transformer' % i} <= names
+        assert config.params['/camera_%d/transformer/calibration_file' % i].value.endswith(
+            'tycho_sim/calibration/camera_%d_transformer.yaml' % i)
+    real = load('multi_camera.launch', camera='vimba', fusion='none')
+    assert {'/camera_%d/camera' % i for i in range(3)} <= {n.namespace + n.name for n in real.nodes}
+    assert real.params['/camera_0/transformer/calibration_file'].value.endswith(
+        'tycho_transformer/config/camera_0_transformer.yaml')
+
+
+def test_transformer_calibration_launch():
+    config = load('transformer_calibration.launch', camera='sim', calibration_dir='/tmp/x')
+    supervisor = [n for n in config.nodes if n.name == 'supervisor']
+    assert supervisor[0].required and supervisor[0].package == 'tycho_transformer'
+    for i in range(3):
+        assert config.params['/camera_%d/calibrator/output_file' % i].value == '/tmp/x/camera_%d_transformer.yaml' % i
+    assert config.params['/sim_arena/scenario'].value == 'calibration_board'

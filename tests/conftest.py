@@ -12,7 +12,7 @@ import pytest
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from rosharness import Launches, start_roscore, stop_group  # noqa: E402
+from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
 
 
 @pytest.fixture(scope='session')

@@ -9,7 +9,6 @@ publication of positions_stamped, p50 / p95, with three trackers fed 3 × 15 fps
 """
 import argparse
 import os
-import sys
 import tempfile
 import threading
 import time
@@ -18,10 +17,9 @@ import numpy as np
 import rospkg
 import yaml
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from rosharness import Launches, start_roscore, stop_group  # noqa: E402
-from tycho_sim.arena import Arena  # noqa: E402
-from tycho_tracker.aruco import MarkerDetector  # noqa: E402
+from tycho_common.processes import Launches, start_roscore, stop_group
+from tycho_sim.arena import Arena
+from tycho_tracker.aruco import MarkerDetector
 
 
 def detection_speed(frames_per_camera):

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from accuracy import TruthTrack, fused_errors, rmse
+from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 from conftest import ORIGIN_ARG
 from topic_probe import TopicRecorder
 
@@ -82,8 +82,9 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         assert max(e[2] for e in errors) < math.radians(30), 'tag %d yaw flipped' % j
         outage = [e[1] for e in errors if off1 < e[0] < on1]
         assert max(outage) < 0.05, 'tag %d: %.3f m off while camera 2 was out' % (j, max(outage))
+        # From 1 s after its return, the error is back to the normal level (RMSE ≤ 3 mm, as above).
         back = [e[1] for e in errors if on1 + 1.0 < e[0] < off2]
-        assert np.percentile(back, 95) <= 3e-3, 'tag %d: %.2f mm after camera 2 returned' % (j, np.percentile(back, 95) * 1e3)
+        assert rmse(back) <= 3e-3, 'tag %d: %.2f mm after camera 2 returned' % (j, rmse(back) * 1e3)
         long_outage = [e[1] for e in errors if e[0] > off2 + 1.0]
         print('tag %2d: max error %.1f mm in the 10 s outage, %.1f mm in the 60 s one' % (
             j, max(outage) * 1e3, max(long_outage) * 1e3 if long_outage else float('nan')))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from accuracy import camera_errors, p95, tags_in_view, truth_by_stamp
+from tycho_sim.evaluation import camera_errors, p95, tags_in_view, truth_by_stamp
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
 from topic_probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for

@@ -1,4 +1,4 @@
-"""Test helper: per-camera accuracy of transformer output against the simulator's ground truth."""
+"""Accuracy of tracking output against the simulator's ground truth (tests, benchmarks, the demo report)."""
 import math
 
 import numpy as np

@@ -1,5 +1,5 @@
-"""Starting and stopping ROS for tests and benchmarks: a private roscore on a free port, and launch
-files run in their own process groups (stopped with everything they started)."""
+"""Starting and stopping ROS processes: a private roscore on a free port, and launch files run in their
+own process groups, stopped with everything they started (tests, benchmarks, make demo)."""
 import os
 import signal
 import socket

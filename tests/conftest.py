@@ -60,7 +60,7 @@ def launch(roscore, ros, ros_home):
         clear_parameters(ros)
 
 
-ARENA_ORIGIN = (0.03, -0.02, 0.05)   # the simulated board: a little off centre and turned by 2.9°
+ARENA_ORIGIN = (0.05, -0.01, -0.04)   # the simulated board, elsewhere than its default
 ORIGIN_ARG = '[%g,%g,%g]' % ARENA_ORIGIN
 
 

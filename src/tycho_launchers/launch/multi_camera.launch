@@ -19,7 +19,7 @@
   <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
   <arg name="seed" default="0" doc="sim: random seed"/>
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
-  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="sim: pose of the calibration board (keep the value used at calibration)"/>
+  <arg name="arena_origin" default="" doc="sim: pose of the calibration board (keep the value used at calibration); empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
   <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
   <arg name="camera_outages" default="[]" doc="sim: cameras switched off, [[index, start s, end s], ...]"/>

@@ -10,7 +10,7 @@
   <arg name="realism" default="default" doc="image effects: default | clean"/>
   <arg name="real_time_factor" default="1.0" doc="below 1 runs slower than real time (use with use_sim_time)"/>
   <arg name="use_sim_time" default="false" doc="publish /clock and stamp with simulated time"/>
-  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world"/>
+  <arg name="arena_origin" default="" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="camera_outages" default="[]" doc="cameras switched off: [[index, start s, end s], ...] (simulated time)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -22,7 +22,7 @@
     <param name="rate" value="$(arg rate)"/>
     <param name="realism" value="$(arg realism)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
-    <rosparam param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
+    <rosparam if="$(eval arena_origin != '')" param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
     <rosparam param="camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
   </node>
 </launch>

@@ -15,7 +15,7 @@
   <arg name="timeout" default="600" doc="s before the supervisor gives up"/>
   <!-- Simulated arena only. -->
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
-  <arg name="arena_origin" default="[0.0, 0.0, 0.0]" doc="sim: pose [x, y, yaw] of the board in the world"/>
+  <arg name="arena_origin" default="" doc="sim: pose [x, y, yaw] of the board in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
 
   <node pkg="tycho_transformer" type="supervisor" name="supervisor" output="screen" required="true">

@@ -2,7 +2,7 @@
 from tycho_common.params import Param, non_negative, one_of, positive
 from tycho_sim.arena import DEFAULT_LAYOUT, Arena
 from tycho_sim.render import PRESETS
-from tycho_sim.world import SCENARIOS
+from tycho_sim.world import DEFAULT_BOARD_POSE, SCENARIOS
 
 
 def _pose(value):
@@ -51,7 +51,7 @@ SIM_PARAMS = (
           one_of('true', 'false', 'preset')),
     Param('resolution', [], list, '[width, height] of the images; [] for the calibrated 1620 × 1220',
           _resolution),
-    Param('arena_origin', [0.0, 0.0, 0.0], list, 'pose [x, y, yaw] in the world of the calibration '
+    Param('arena_origin', list(DEFAULT_BOARD_POSE), list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
     Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
     Param('camera_outages', [], list, 'cameras switched off: [[camera index, start s, end s], ...] in '

@@ -21,6 +21,10 @@ MAX_SPEED = 0.13           # m/s, e-puck top speed
 MAX_ACCELERATION = 1.3
 MAX_TURN_ACCELERATION = 3.4
 ROBOT_CLEARANCE = 0.01     # m kept between two bodies
+#: Where the calibration board stands by default (its pose defines the arena frame): placed by hand,
+#: 3 cm off centre and turned by 2.9°. A board exactly aligned with camera 2's pixel grid would round
+#: all its corners alike and calibrate worse than a real one.
+DEFAULT_BOARD_POSE = (0.03, -0.02, 0.05)
 SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary')
 
 # Corners of a tag in its own frame, OpenCV's order: TL, TR, BR, BL of the printed marker. The

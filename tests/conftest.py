@@ -13,6 +13,7 @@ WORKSPACE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
 from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
+from tycho_sim.world import DEFAULT_BOARD_POSE  # noqa: E402
 
 
 @pytest.fixture(scope='session')
@@ -60,7 +61,10 @@ def launch(roscore, ros, ros_home):
         clear_parameters(ros)
 
 
-ARENA_ORIGIN = (0.05, -0.01, -0.04)   # the simulated board, elsewhere than its default
+# The simulated board: its default pose, given explicitly. (Where the board stands decides how its
+# corners round to whole pixels: the calibrated scale varies by about 0.09 % (one standard deviation)
+# from one pose to another; see tycho_transformer's README.)
+ARENA_ORIGIN = DEFAULT_BOARD_POSE
 ORIGIN_ARG = '[%g,%g,%g]' % ARENA_ORIGIN
 
 

@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
-"""Benchmark of the built-in fusion's cost: CPU % of the fusion node (one core = 100 %) with N tags
-seen by three cameras at 15 fps and 30 Hz output, fed synthetic camera odometry by a separate process
-which also subscribes to every output, as ARGoS does.
+"""Benchmark of the built-in fusion: CPU % of the fusion node (one core = 100 %) with N tags seen by
+three cameras at 15 fps and 30 Hz output, fed synthetic camera odometry by a separate process which
+also subscribes to every output, as ARGoS does; then the end-to-end latency, image stamp → fused pose
+received, p50 / p95, of the whole simulated system (multi_camera.launch camera:=sim fusion:=builtin)
+with N robots, in real time and at half speed on simulated time.
 
-    tools/ws-env python3 tests/benchmarks/fusion_cost.py [--tags 20 50] [--seconds S]
+    tools/ws-env python3 tests/benchmarks/fusion_cost.py [--tags 20 50] [--seconds S] [--no-latency]
 """
 import argparse
 import math
@@ -13,7 +15,9 @@ import sys
 import tempfile
 import time
 
-from tycho_common.processes import start_roscore, stop_group
+import numpy as np
+
+from tycho_common.processes import Launches, start_roscore, stop_group
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 UKF_CONFIG = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config', 'ukf_tycho.yaml')
@@ -70,11 +74,50 @@ def measure(tags, seconds, env, home):
         stop_group(fusion)
 
 
+def end_to_end_latency(robots, seconds, env, home, speed):
+    """(p50, p95) in ms of image stamp → fused output received, over outputs stamped with an image time."""
+    import rospy
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    received, clock = {}, {'now': 0.0}
+
+    def now():
+        # This node runs on wall time; with simulated time, latency is measured on /clock.
+        return clock['now'] if speed != 1.0 else rospy.get_time()
+    calibration = os.path.join(home, 'calibration')
+    launches = Launches(env, home)
+    try:
+        if not os.path.isdir(calibration):
+            launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
+                           calibration_dir=calibration).wait(600)
+            launches.stop_all()
+        image_stamps = set()
+        subscribers = [rospy.Subscriber('/camera_2/epuck_%d/odom' % j, Odometry,
+                                        lambda m: image_stamps.add(m.header.stamp)) for j in range(robots)]
+        subscribers += [rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry,
+                                         lambda m: received.setdefault(m.header.stamp, now()))
+                        for j in range(robots)]
+        subscribers.append(rospy.Subscriber('/clock', Clock, lambda m: clock.update(now=m.clock.to_sec())))
+        args = {'use_sim_time': 'true', 'real_time_factor': speed} if speed != 1.0 else {}
+        launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=robots,
+                       last_tag=robots - 1, calibration_dir=calibration, **args)
+        time.sleep(15.0)
+        received.clear()
+        time.sleep(seconds / speed)
+        for subscriber in subscribers:
+            subscriber.unregister()
+    finally:
+        launches.stop_all()
+    latencies = [(t - stamp.to_sec()) * 1e3 for stamp, t in received.items() if stamp in image_stamps]
+    return np.percentile(latencies, 50), np.percentile(latencies, 95)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--tags', type=int, nargs='+', default=[20, 50])
     parser.add_argument('--seconds', type=float, default=20.0)
     parser.add_argument('--feed', type=int, help=argparse.SUPPRESS)
+    parser.add_argument('--no-latency', action='store_true', help='skip the end-to-end latency runs')
     args = parser.parse_args()
     if args.feed:
         feed(args.feed)
@@ -85,6 +128,14 @@ def main():
             subprocess.check_call(['rosparam', 'load', UKF_CONFIG, '/fusion'], env=env)
             for tags in args.tags:
                 measure(tags, args.seconds, env, home)
+            if not args.no_latency:
+                import rospy
+                rospy.init_node('fusion_benchmark', anonymous=True, disable_signals=True)
+                for speed in (1.0, 0.5):
+                    for robots in args.tags:
+                        p50, p95 = end_to_end_latency(robots, args.seconds, env, home, speed)
+                        print('end-to-end latency, %d robots, %s: image stamp -> fused pose p50 %.0f ms, p95 %.0f ms'
+                              % (robots, 'real time' if speed == 1.0 else 'half speed (simulated ms)', p50, p95))
         finally:
             stop_group(core)
 

@@ -1,0 +1,189 @@
+"""Receiving many small topics in one thread, as raw message bytes.
+
+rospy gives every subscribed topic its own receiving thread and Python-level machinery per message.
+The built-in fusion subscribes to 150 topics (50 tags × 3 cameras) carrying up to 2250 messages a
+second: there, thread switching and rospy's per-message work cost more than the filtering. This module
+speaks the subscriber side of TCPROS directly: it registers the subscriptions with the master (they
+show in rostopic info as usual), asks each publisher for a TCPROS connection, and reads every socket
+from one thread with a selector, handing each message's bytes to a callback.
+"""
+import errno
+import select
+import socket
+import struct
+import threading
+import time
+import xmlrpc.client
+
+_LENGTH = struct.Struct('<I')
+
+
+def encode_header(fields):
+    """A TCPROS connection header of {name: value}."""
+    items = [('%s=%s' % kv).encode('utf-8') for kv in sorted(fields.items())]
+    body = b''.join(_LENGTH.pack(len(item)) + item for item in items)
+    return _LENGTH.pack(len(body)) + body
+
+
+def decode_header(data):
+    """{name: value} of a TCPROS header body (without its length prefix)."""
+    fields, offset = {}, 0
+    while offset < len(data):
+        (length,) = _LENGTH.unpack_from(data, offset)
+        offset += 4
+        name, _, value = data[offset:offset + length].decode('utf-8', 'replace').partition('=')
+        fields[name] = value
+        offset += length
+    return fields
+
+
+def split_messages(buffer):
+    """(complete message payloads, remaining bytes) of a stream buffer of length-prefixed messages."""
+    messages, offset = [], 0
+    while len(buffer) - offset >= 4:
+        (length,) = _LENGTH.unpack_from(buffer, offset)
+        if len(buffer) - offset - 4 < length:
+            break
+        messages.append(bytes(buffer[offset + 4:offset + 4 + length]))
+        offset += 4 + length
+    return messages, buffer[offset:]
+
+
+class _Connection(object):
+    def __init__(self, sock, key):
+        self.sock, self.key = sock, key
+        self.buffer = b''
+        self.header_done = False
+
+
+class RawSubscriber(object):
+    """Subscribes to {topic: key} of one message type; handle(key, payload bytes) is called from
+    one thread for every message. Publishers are discovered through the master every `rediscover` s."""
+
+    def __init__(self, caller_id, caller_api, master_uri, topics, type_name, md5sum, handle, log_warning,
+                 rediscover=2.0):
+        self.caller_id, self.caller_api = caller_id, caller_api
+        self.master = xmlrpc.client.ServerProxy(master_uri)
+        self.topics, self.type_name, self.md5sum = dict(topics), type_name, md5sum
+        self.handle, self.log_warning, self.rediscover = handle, log_warning, rediscover
+        self.connections = {}            # (topic, publisher uri) → _Connection
+        self.by_socket = {}
+        self.poller = select.epoll()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='raw-subscriber')
+        self._thread.daemon = True
+
+    def start(self):
+        for topic in self.topics:
+            self.master.registerSubscriber(self.caller_id, topic, self.type_name, self.caller_api)
+        self._thread.start()
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(2.0)
+        for topic in self.topics:
+            try:
+                self.master.unregisterSubscriber(self.caller_id, topic, self.caller_api)
+            except (OSError, xmlrpc.client.Error):
+                pass
+        for connection in list(self.connections.values()):
+            self._close(connection)
+
+    def _publishers(self):
+        """{topic: [publisher XML-RPC URIs]} for our topics, from the master's system state."""
+        code, _, state = self.master.getSystemState(self.caller_id)
+        if code != 1:
+            return {}
+        out = {}
+        names = {}
+        for topic, nodes in state[0]:
+            if topic in self.topics:
+                uris = []
+                for node in nodes:
+                    if node not in names:
+                        c, _, uri = self.master.lookupNode(self.caller_id, node)
+                        names[node] = uri if c == 1 else None
+                    if names[node]:
+                        uris.append(names[node])
+                out[topic] = uris
+        return out
+
+    def _connect(self, topic, publisher):
+        code, message, protocol = xmlrpc.client.ServerProxy(publisher).requestTopic(
+            self.caller_id, topic, [['TCPROS']])
+        if code != 1 or not protocol or protocol[0] != 'TCPROS':
+            raise OSError('publisher %s refused %s: %s' % (publisher, topic, message))
+        sock = socket.create_connection((protocol[1], protocol[2]), timeout=5.0)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.sendall(encode_header({'callerid': self.caller_id, 'topic': topic, 'md5sum': self.md5sum,
+                                    'type': self.type_name, 'tcp_nodelay': '1'}))
+        sock.setblocking(False)
+        connection = _Connection(sock, self.topics[topic])
+        self.connections[(topic, publisher)] = connection
+        self.by_socket[sock.fileno()] = connection
+        self.poller.register(sock.fileno(), select.EPOLLIN)
+
+    def _close(self, connection):
+        for key, value in list(self.connections.items()):
+            if value is connection:
+                del self.connections[key]
+        self.by_socket.pop(connection.sock.fileno(), None)
+        try:
+            self.poller.unregister(connection.sock.fileno())
+        except (OSError, ValueError):
+            pass
+        connection.sock.close()
+
+    def _discover(self):
+        try:
+            publishers = self._publishers()
+        except (OSError, xmlrpc.client.Error) as error:
+            self.log_warning('cannot reach the ROS master (%s)' % error)
+            return
+        for topic, uris in publishers.items():
+            for uri in uris:
+                if (topic, uri) not in self.connections:
+                    try:
+                        self._connect(topic, uri)
+                    except (OSError, xmlrpc.client.Error) as error:
+                        self.log_warning('cannot subscribe to %s at %s (%s)' % (topic, uri, error))
+
+    def _read(self, connection):
+        try:
+            data = connection.sock.recv(65536)
+        except OSError as error:
+            if error.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                return
+            data = b''
+        if not data:
+            self._close(connection)
+            return
+        connection.buffer += data
+        if not connection.header_done:
+            if len(connection.buffer) < 4:
+                return
+            (length,) = _LENGTH.unpack_from(connection.buffer, 0)
+            if len(connection.buffer) < 4 + length:
+                return
+            header = decode_header(connection.buffer[4:4 + length])
+            connection.buffer = connection.buffer[4 + length:]
+            connection.header_done = True
+            if 'error' in header:
+                self.log_warning('publisher refused the connection: %s' % header['error'])
+                self._close(connection)
+                return
+        messages, connection.buffer = split_messages(connection.buffer)
+        for payload in messages:
+            self.handle(connection.key, payload)
+
+    def _run(self):
+        next_discovery = 0.0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= next_discovery:
+                self._discover()
+                next_discovery = now + self.rediscover
+            for fileno, _ in self.poller.poll(0.2):
+                connection = self.by_socket.get(fileno)
+                if connection is not None:
+                    self._read(connection)

@@ -6,9 +6,9 @@ import time
 import numpy as np
 import pytest
 
-from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 from conftest import ORIGIN_ARG
 from topic_probe import TopicRecorder
+from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20

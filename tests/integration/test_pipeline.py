@@ -4,14 +4,13 @@ import math
 import os
 import time
 
-import numpy as np
 import pytest
 import yaml
 
-from tycho_sim.evaluation import camera_errors, p95, tags_in_view, truth_by_stamp
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
 from topic_probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
+from tycho_sim.evaluation import camera_errors, p95, tags_in_view, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world
 
 pytestmark = pytest.mark.integration

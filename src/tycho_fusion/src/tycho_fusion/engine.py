@@ -36,10 +36,7 @@ import math
 
 import numpy as np
 
-from tycho_fusion import filter as state
-from tycho_fusion.filter import POSE, VELOCITY, YAW, FilterBank
-
-X_, Y_, VX_, VY_, VYAW_ = state.X, state.Y, state.VX, state.VY, state.VYAW
+from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
@@ -149,7 +146,7 @@ class FusionEngine(object):
                 member_rows = np.array([row for row, _ in members])
                 z = np.array([e.z for _, e in members], np.float64)
                 R = np.array([e.R for _, e in members], np.float64)
-                if not members[0][1].absolute and VX_ in indices and VY_ in indices:
+                if not members[0][1].absolute and VX in indices and VY in indices:
                     z, R = self._to_body_frame(member_rows, indices, z, R, [e.half_turn for _, e in members])
                 if members[0][1].absolute:
                     times = np.array([e.time for _, e in members])
@@ -189,7 +186,7 @@ class FusionEngine(object):
     def _to_body_frame(self, rows, indices, z, R, half_turn):
         """World-frame velocities (and their covariances) in each tag's body frame, taken half-way
         through the measured turn (no chord effect)."""
-        a, b = indices.index(VX_), indices.index(VY_)
+        a, b = indices.index(VX), indices.index(VY)
         yaw = self.bank.x[rows, YAW] - np.asarray(half_turn)
         c, s = np.cos(yaw), np.sin(yaw)
         z = z.copy()
@@ -211,19 +208,19 @@ class FusionEngine(object):
         x = self.bank.x[rows]
         c, s = np.cos(x[:, YAW]), np.sin(x[:, YAW])
         dt = np.where(lagging, lag, 0.0)
-        full[:, 0] += (c * x[:, VX_] - s * x[:, VY_]) * dt
-        full[:, 1] += (s * x[:, VX_] + c * x[:, VY_]) * dt
-        full[:, 2] += x[:, VYAW_] * dt
+        full[:, 0] += (c * x[:, VX] - s * x[:, VY]) * dt
+        full[:, 1] += (s * x[:, VX] + c * x[:, VY]) * dt
+        full[:, 2] += x[:, VYAW] * dt
         q = self.config.process_noise[np.ix_(indices, indices)]
         return full[:, [POSE.index(i) for i in indices]], R + q[None] * dt[:, None, None]
 
     def _plausible(self, rows, indices, z, times):
         """Which absolute poses are within reach of their tag's prediction; a tag whose poses were
         rejected RESTART_AFTER times in a row starts again at this one."""
-        if X_ not in indices or Y_ not in indices:
+        if X not in indices or Y not in indices:
             return np.ones(len(rows), bool)
         x = self.bank.x[rows]
-        distance = np.hypot(z[:, indices.index(X_)] - x[:, X_], z[:, indices.index(Y_)] - x[:, Y_])
+        distance = np.hypot(z[:, indices.index(X)] - x[:, X], z[:, indices.index(Y)] - x[:, Y])
         reach = self.jump_distance + self.max_speed * np.maximum(times - self.last_pose_time[rows], 0.0)
         keep = distance <= reach
         self.rejected += int(np.sum(~keep))

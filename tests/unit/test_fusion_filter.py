@@ -229,28 +229,40 @@ def test_configuration_checks_and_topics():
 
 def test_wire_format_round_trips_through_genpy():
     import io
+    import rospy
     from nav_msgs.msg import Odometry
     from tf2_msgs.msg import TFMessage
     from tycho_common.odometry import planar_odometry
-    from tycho_fusion.wire import odometry_bytes, parse_odometry, transforms_bytes
-    import rospy
+    from tycho_fusion.output import odometry_bodies
+    from tycho_fusion.wire import odometry_bytes_batch, parse_odometry, transforms_bytes
     covariance = [0.0] * 36
     covariance[0], covariance[1], covariance[6], covariance[7], covariance[35], covariance[5] = 1e-4, 2e-5, 2e-5, 3e-4, 5e-3, 7e-6
-    msg = planar_odometry(rospy.Time(12, 345), 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance, (0.1, 0.01, 0.3),
-                          [float(i) for i in range(36)])
+    msg = planar_odometry(rospy.Time(12, 345), 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance)
     buff = io.BytesIO()
     msg.serialize(buff)
     pose = parse_odometry(buff.getvalue())
     assert pose.stamp == pytest.approx(12.000000345) and pose.frame_id == 'odom'
     assert (pose.x, pose.y, pose.yaw) == pytest.approx((1.5, -0.25, 2.5))
     assert np.allclose(pose.covariance, [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])
-    ours = odometry_bytes(12, 345, 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance, (0.1, 0.01, 0.3),
-                          [float(i) for i in range(36)])
-    decoded = Odometry().deserialize(ours)
-    assert decoded.pose.pose.orientation.z == pytest.approx(msg.pose.pose.orientation.z)
-    assert list(decoded.twist.covariance) == list(msg.twist.covariance)
-    assert decoded.child_frame_id == 'base_link_3' and decoded.twist.twist.angular.z == pytest.approx(0.3)
+    with pytest.raises(ValueError):
+        parse_odometry(buff.getvalue()[:40])
+
+    rng = np.random.default_rng(5)
+    states = rng.normal(size=(2, 8))
+    A = rng.normal(size=(2, 8, 8))
+    P = A @ A.transpose(0, 2, 1)
+    encoded = odometry_bytes_batch([(1, 2, 'odom', 'base_link_%d' % k) for k in range(2)], odometry_bodies(states, P))
+    for k in range(2):
+        decoded = Odometry().deserialize(encoded[k])
+        s = states[k]
+        assert decoded.child_frame_id == 'base_link_%d' % k and decoded.header.stamp == rospy.Time(1, 2)
+        assert (decoded.pose.pose.position.x, decoded.pose.pose.position.y) == (s[X], s[Y])
+        assert decoded.pose.pose.orientation.z == pytest.approx(math.sin(s[YAW] / 2))
+        pose_cov = np.array(decoded.pose.covariance).reshape(6, 6)
+        assert np.allclose(pose_cov[np.ix_((0, 1, 5), (0, 1, 5))], P[k][np.ix_((X, Y, YAW), (X, Y, YAW))])
+        assert np.allclose(np.diag(pose_cov)[[2, 3, 4]], 1e-6)
+        twist_cov = np.array(decoded.twist.covariance).reshape(6, 6)
+        assert np.allclose(twist_cov[np.ix_((0, 1, 5), (0, 1, 5))], P[k][np.ix_((VX, VY, VYAW), (VX, VY, VYAW))])
+        assert (decoded.twist.twist.linear.x, decoded.twist.twist.angular.z) == (s[VX], s[VYAW])
     tf = TFMessage().deserialize(transforms_bytes([(1, 2, 'odom', 'base_link_0', 0.5, 0.25, -1.0)]))
     assert tf.transforms[0].child_frame_id == 'base_link_0' and tf.transforms[0].transform.translation.y == 0.25
-    with pytest.raises(ValueError):
-        parse_odometry(ours[:40])

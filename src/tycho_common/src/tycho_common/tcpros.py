@@ -5,13 +5,13 @@ The built-in fusion subscribes to 150 topics (50 tags × 3 cameras) carrying up 
 second: there, thread switching and rospy's per-message work cost more than the filtering. This module
 speaks the subscriber side of TCPROS directly: it registers the subscriptions with the master (they
 show in rostopic info as usual), asks each publisher for a TCPROS connection, and reads every socket
-from one thread with a selector, handing each message's bytes to a callback.
+when the owner calls drain() — the fusion does at each of its ticks, so there is no thread to wake
+per message — handing each message's bytes to a callback.
 """
 import errno
 import select
 import socket
 import struct
-import threading
 import time
 import xmlrpc.client
 
@@ -57,11 +57,11 @@ class _Connection(object):
 
 
 class RawSubscriber(object):
-    """Subscribes to {topic: key} of one message type; handle(key, payload bytes) is called from
-    one thread for every message. Publishers are discovered through the master every `rediscover` s."""
+    """Subscribes to {topic: key} of one message type; drain() calls handle(key, payload bytes) for
+    every message received since. Publishers are looked up through the master every `rediscover` s."""
 
     def __init__(self, caller_id, caller_api, master_uri, topics, type_name, md5sum, handle, log_warning,
-                 rediscover=2.0):
+                 rediscover=3.0):
         self.caller_id, self.caller_api = caller_id, caller_api
         self.master = xmlrpc.client.ServerProxy(master_uri)
         self.topics, self.type_name, self.md5sum = dict(topics), type_name, md5sum
@@ -69,18 +69,13 @@ class RawSubscriber(object):
         self.connections = {}            # (topic, publisher uri) → _Connection
         self.by_socket = {}
         self.poller = select.epoll()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name='raw-subscriber')
-        self._thread.daemon = True
+        self._next_discovery = 0.0
 
     def start(self):
         for topic in self.topics:
             self.master.registerSubscriber(self.caller_id, topic, self.type_name, self.caller_api)
-        self._thread.start()
 
     def stop(self):
-        self._stop.set()
-        self._thread.join(2.0)
         for topic in self.topics:
             try:
                 self.master.unregisterSubscriber(self.caller_id, topic, self.caller_api)
@@ -176,14 +171,13 @@ class RawSubscriber(object):
         for payload in messages:
             self.handle(connection.key, payload)
 
-    def _run(self):
-        next_discovery = 0.0
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now >= next_discovery:
-                self._discover()
-                next_discovery = now + self.rediscover
-            for fileno, _ in self.poller.poll(0.2):
-                connection = self.by_socket.get(fileno)
-                if connection is not None:
-                    self._read(connection)
+    def drain(self):
+        """Reads everything that has arrived (and connects to new publishers when due)."""
+        now = time.monotonic()
+        if now >= self._next_discovery:
+            self._discover()
+            self._next_discovery = now + self.rediscover
+        for fileno, _ in self.poller.poll(0):
+            connection = self.by_socket.get(fileno)
+            if connection is not None:
+                self._read(connection)

@@ -20,15 +20,22 @@ _POSE_MAP = _flat_indices(POSE)
 _TWIST_MAP = _flat_indices(VELOCITY)
 
 
-def _six_by_six(P, mapping):
-    out = _BASE.copy()
-    out[mapping[0]] = P.reshape(-1)[mapping[1]]
-    return out.tolist()
+def _flat_block(mapping, P):
+    """The 6 × 6 covariances (k, 36) of a stack of 8 × 8 covariances (k, 8, 8)."""
+    out = np.tile(_BASE, (len(P), 1))
+    out[:, mapping[0]] = P.reshape(len(P), -1)[:, mapping[1]]
+    return out
 
 
-def pose_covariance(P):
-    return _six_by_six(P, _POSE_MAP)
-
-
-def twist_covariance(P):
-    return _six_by_six(P, _TWIST_MAP)
+def odometry_bodies(states, covariances):
+    """(k, 85) float64: for each estimate, the doubles of an Odometry after its frame names — pose
+    (position, quaternion), pose covariance, twist, twist covariance — all at once."""
+    states = np.asarray(states, np.float64)
+    yaw = states[:, POSE[2]]
+    body = np.zeros((len(states), 85))
+    body[:, 0], body[:, 1] = states[:, POSE[0]], states[:, POSE[1]]
+    body[:, 5], body[:, 6] = np.sin(yaw / 2.0), np.cos(yaw / 2.0)
+    body[:, 7:43] = _flat_block(_POSE_MAP, covariances)
+    body[:, 43], body[:, 44], body[:, 48] = states[:, VELOCITY[0]], states[:, VELOCITY[1]], states[:, VELOCITY[2]]
+    body[:, 49:85] = _flat_block(_TWIST_MAP, covariances)
+    return body

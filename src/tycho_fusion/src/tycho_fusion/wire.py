@@ -14,7 +14,6 @@ problem text (or None) about the orientation."""
 _HEADER = struct.Struct('<3I')
 _LENGTH = struct.Struct('<I')
 _POSE = struct.Struct('<7d36d')
-_XY_YAW = (0, 1, 5)
 
 
 def _string(buff, offset):
@@ -41,25 +40,34 @@ def parse_odometry(buff):
         qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
         problem = 'orientation quaternion not normalised (norm %.3f); normalised' % norm
     yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    covariance = tuple(tuple(values[7 + 6 * i + j] for j in _XY_YAW) for i in _XY_YAW)
+    c = values[7:43]     # 6 × 6 row-major; x, y, yaw are rows/columns 0, 1, 5
+    covariance = ((c[0], c[1], c[5]), (c[6], c[7], c[11]), (c[30], c[31], c[35]))
     return OdometryPose(secs + nsecs * 1e-9, frame_id, values[0], values[1], yaw, covariance, problem)
 
 
+_PACKED = {}
+
+
 def _pack_string(text):
-    data = text.encode('utf-8')
-    return _LENGTH.pack(len(data)) + data
+    """A serialised string; the few frame names there are are packed once."""
+    packed = _PACKED.get(text)
+    if packed is None:
+        data = text.encode('utf-8')
+        packed = _PACKED[text] = _LENGTH.pack(len(data)) + data
+    return packed
 
 
-_ODOMETRY_BODY = struct.Struct('<7d36d6d36d')
 _TRANSFORM_BODY = struct.Struct('<7d')
 
 
-def odometry_bytes(secs, nsecs, frame_id, child_frame_id, x, y, yaw, pose_covariance, twist, twist_covariance):
-    """Serialised nav_msgs/Odometry of a planar pose (z = roll = pitch = 0); twist (vx, vy, vyaw)."""
-    return b''.join((
-        _HEADER.pack(0, secs, nsecs), _pack_string(frame_id), _pack_string(child_frame_id),
-        _ODOMETRY_BODY.pack(x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0), *pose_covariance,
-                            twist[0], twist[1], 0.0, 0.0, 0.0, twist[2], *twist_covariance)))
+def odometry_bytes_batch(headers, bodies):
+    """Serialised Odometry messages of [(secs, nsecs, frame_id, child_frame_id)] and their (k, 85)
+    bodies (tycho_fusion.output.odometry_bodies)."""
+    rows = bodies.astype('<f8').tobytes()
+    size = 85 * 8
+    return [b''.join((_HEADER.pack(0, secs, nsecs), _pack_string(frame_id), _pack_string(child),
+                      rows[k * size:(k + 1) * size]))
+            for k, (secs, nsecs, frame_id, child) in enumerate(headers)]
 
 
 def transforms_bytes(transforms):

@@ -31,8 +31,8 @@ def feed(tags):
     from nav_msgs.msg import Odometry
     rospy.init_node('fusion_feeder', anonymous=True)
     covariance = [1e-6 if i in (0, 7, 35) else 0.0 for i in range(36)]
-    # Like ARGoS, consume every output (kept referenced for the life of the feeder).
-    feed.outputs = [rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry, lambda m: None) for j in range(tags)]
+    for j in range(tags):   # like ARGoS, consume every output
+        rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry, lambda m: None)
     pubs = [[rospy.Publisher('/camera_%d/epuck_%d/odom' % (c, j), Odometry, queue_size=20) for j in range(tags)]
             for c in range(3)]
     time.sleep(2.0)

@@ -28,6 +28,12 @@ class LatestSlot(object):
             item, self._item = self._item, None
             return item
 
+    def take_dropped(self):
+        """How many items were dropped since the last call."""
+        with self._condition:
+            dropped, self.dropped = self.dropped, 0
+            return dropped
+
     def close(self):
         with self._condition:
             self._closed = True

@@ -1,4 +1,4 @@
-"""The supervisor's bookkeeping: done by alive=false or by the calibrator exiting."""
+"""tycho_common: the supervisor's bookkeeping and the newest-message slot."""
 from tycho_common.supervisor import DONE, EXITED, CalibrationWatch
 
 

@@ -27,6 +27,21 @@ def tags_in_view(camera, truths, arena_origin):
     return inside
 
 
+def detection_tally(camera, reports, truths, arena_origin):
+    """(tags in view, of them reported, [(stamp, missed tag id)]) over `reports` [(stamp, reported
+    IDs)] of one camera, for the stamps whose ground truth is in `truths` (truth_by_stamp)."""
+    expected = found = 0
+    missed = []
+    for stamp, reported in reports:
+        if stamp not in truths:
+            continue
+        in_view = tags_in_view(camera, truths[stamp], arena_origin)
+        expected += len(in_view)
+        found += len(in_view & set(reported))
+        missed += [(stamp, tag_id) for tag_id in sorted(in_view - set(reported))]
+    return expected, found, missed
+
+
 def camera_errors(odom_messages, truths):
     """(position errors m, yaw errors rad, unmatched count) of {tag id: [odom msgs]} vs truth;
     messages stamped outside the recorded truth's time span are left out."""

@@ -50,8 +50,8 @@ def split_messages(buffer):
 
 
 class _Connection(object):
-    def __init__(self, sock, key):
-        self.sock, self.key = sock, key
+    def __init__(self, sock, key, name):
+        self.sock, self.key, self.name = sock, key, name   # name: (topic, publisher URI)
         self.buffer = b''
         self.header_done = False
 
@@ -113,15 +113,13 @@ class RawSubscriber(object):
         sock.sendall(encode_header({'callerid': self.caller_id, 'topic': topic, 'md5sum': self.md5sum,
                                     'type': self.type_name, 'tcp_nodelay': '1'}))
         sock.setblocking(False)
-        connection = _Connection(sock, self.topics[topic])
+        connection = _Connection(sock, self.topics[topic], (topic, publisher))
         self.connections[(topic, publisher)] = connection
         self.by_socket[sock.fileno()] = connection
         self.poller.register(sock.fileno(), select.EPOLLIN)
 
     def _close(self, connection):
-        for key, value in list(self.connections.items()):
-            if value is connection:
-                del self.connections[key]
+        self.connections.pop(connection.name, None)
         self.by_socket.pop(connection.sock.fileno(), None)
         try:
             self.poller.unregister(connection.sock.fileno())

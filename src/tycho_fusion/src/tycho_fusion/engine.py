@@ -109,12 +109,9 @@ class FusionEngine(object):
             if frame_id != self.config.world_frame:
                 return '%s tag %d: frame %r is not %r; ignored' % (sensor.topic, tag_id, frame_id,
                                                                     self.config.world_frame)
-            if positions == (0, 1, 2):
-                self._queue(tag_id, stamp, True, POSE, (x, y, yaw), covariance)
-            else:
-                pose = (x, y, yaw)
-                self._queue(tag_id, stamp, True, tuple(POSE[k] for k in positions), [pose[k] for k in positions],
-                            [[covariance[a][b] for b in positions] for a in positions])
+            pose = (x, y, yaw)
+            self._queue(tag_id, stamp, True, tuple(POSE[k] for k in positions), [pose[k] for k in positions],
+                        [[covariance[a][b] for b in positions] for a in positions])
         return None
 
     def _queue(self, tag_id, stamp, absolute, indices, z, R, half_turn=0.0):

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from topic_probe import TopicRecorder
+from tycho_common.probe import TopicRecorder
 from tycho_tracker import aruco
 
 pytestmark = pytest.mark.integration

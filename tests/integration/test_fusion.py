@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG
-from topic_probe import TopicRecorder
+from tycho_common.probe import TopicRecorder
 from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
-from topic_probe import TopicRecorder
+from tycho_common.probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world

@@ -8,7 +8,7 @@ import pytest
 
 from tycho_sim.arena import CONFIG_DIR
 from tycho_sim.camera import load_camera_info
-from topic_probe import TopicRecorder, image_summary
+from tycho_common.probe import TopicRecorder, image_summary
 
 pytestmark = pytest.mark.integration
 

@@ -1,4 +1,4 @@
-"""Test helper: records messages of several topics from the test process (a rospy node)."""
+"""Recording messages of many topics in a rospy node: the tests' and the demo's probe."""
 import collections
 import threading
 import time
@@ -52,6 +52,11 @@ class TopicRecorder(object):
                     return
             time.sleep(0.1)
         raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+
+    def get(self, topic):
+        """A copy of what has been kept of `topic` so far."""
+        with self.lock:
+            return list(self.messages[topic])
 
     def clear(self):
         with self.lock:

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the tracker: milliseconds per frame and frames per CPU-second on simulated
-1620 × 1220 frames (default realism) with 20 and 50 tags, for the original's detector settings and the
-pipeline's (tycho_launchers/config/tracker_detector.yaml); then the latency from image stamp to the
+1620 × 1220 grey frames (default realism; detection, corner refinement, both messages) with 20 and 50
+tags, for the original's detector settings and the pipeline's
+(tycho_launchers/config/tracker_detector.yaml); then the latency from image stamp to the
 publication of positions_stamped, p50 / p95, with three trackers fed 3 × 15 fps by the simulated arena
 (multi_camera.launch camera:=sim, on a private roscore).
 
@@ -13,13 +14,14 @@ import tempfile
 import threading
 import time
 
+import cv2
 import numpy as np
 import rospkg
 import yaml
 
 from tycho_common.processes import Launches, start_roscore, stop_group
 from tycho_sim.arena import Arena
-from tycho_tracker.aruco import MarkerDetector
+from tycho_tracker.tracker import MarkerTracker
 
 
 def detection_speed(frames_per_camera):
@@ -31,13 +33,13 @@ def detection_speed(frames_per_camera):
         frames = []
         for _ in range(frames_per_camera):
             arena.step(0.5)
-            frames.extend(arena.render())
+            frames.extend(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) for frame in arena.render())
         for name, overrides in settings.items():
-            detector = MarkerDetector(parameter_overrides=overrides)
-            detector.detect(frames[0])
+            tracker = MarkerTracker.from_config(overrides)
+            tracker.messages(frames[0], 0, 0)
             wall, cpu = time.perf_counter(), time.process_time()
             for frame in frames:
-                detector.detect(frame)
+                tracker.messages(frame, 0, 0)
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             print('detect %2d tags, %-8s settings: %5.1f ms per frame, %5.1f frames per CPU-second'
                   % (tags, name, wall / len(frames) * 1e3, len(frames) / cpu))

@@ -8,6 +8,7 @@ import pytest
 
 from tycho_common.probe import TopicRecorder
 from tycho_tracker import aruco
+from tycho_tracker.positions import frame_of_message
 
 pytestmark = pytest.mark.integration
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -36,20 +37,23 @@ def image_message(ros, encoding, array, data=None):
 def test_nodes_survive_bad_input(ros, launch, tmp_path):
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import Image
-    from std_msgs.msg import UInt32MultiArray
+    from std_msgs.msg import MultiArrayDimension, MultiArrayLayout, UInt32MultiArray
     (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
     process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
     recorder = TopicRecorder(ros, {'/camera_0/epuck_7/odom': Odometry,
-                                   '/camera_0/tracker/positions_stamped': UInt32MultiArray})
+                                   '/camera_0/tracker/positions_stamped': UInt32MultiArray,
+                                   '/camera_0/tracker/positions_subpixel': UInt32MultiArray})
     positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
     images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
     wait_for_subscribers(positions)
     wait_for_subscribers(images)
     time.sleep(1.0)
 
-    # The transformer: wrong lengths and an ID outside the dictionary, then a good message.
+    # The transformer: wrong lengths, an ID outside the dictionary, a foreign layout; then a good message.
     for bad in ([1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1], [1, 2, 60] + EXAMPLE_MESSAGE[1:]):
         positions.publish(UInt32MultiArray(data=bad))
+    foreign = MultiArrayLayout(dim=[MultiArrayDimension(label='pixels', size=9, stride=9)])
+    positions.publish(UInt32MultiArray(layout=foreign, data=[1, 2] + EXAMPLE_MESSAGE))
     positions.publish(UInt32MultiArray(data=[0, 5] + EXAMPLE_MESSAGE))   # sec 0 is still published
     recorder.wait_until(lambda m: m['/camera_0/epuck_7/odom'], 20, 'the transformer output')
     (odom,) = recorder.snapshot()['/camera_0/epuck_7/odom']
@@ -71,13 +75,20 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     for _ in range(3):
         images.publish(image_message(ros, 'mono8', grey))
         time.sleep(0.3)
-    recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'], 20, 'the tracker output')
-    frame = recorder.stop()['/camera_0/tracker/positions_stamped'][-1]
+    recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'] and
+                        m['/camera_0/tracker/positions_subpixel'], 20, 'the tracker output')
+    recorded = recorder.stop()
+    frame = recorded['/camera_0/tracker/positions_stamped'][-1]
     assert list(frame.data[2:3]) == [23] and len(frame.data) == 11
+    # The marker's outer edges lie between pixels 39 | 40, 119 | 120 (x) and 19 | 20, 99 | 100 (y).
+    fine = frame_of_message(recorded['/camera_0/tracker/positions_subpixel'][-1])
+    assert fine.ids.tolist() == [23]
+    assert fine.corners[0].ravel() == pytest.approx([39.5, 19.5, 119.5, 19.5, 119.5, 99.5, 39.5, 99.5], abs=0.05)
     assert process.poll() is None
     log = open(process.log_path).read()
     assert "encoding 'no_such_encoding'" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
     assert 'positions_stamped has 1 entries' in log and 'tag ID 60 is outside the dictionary' in log
+    assert "positions layout ['pixels'] is not Tycho's" in log
 
 
 def test_missing_calibration_is_one_fatal_line_naming_file_and_command(ros, launch, tmp_path):

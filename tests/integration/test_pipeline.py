@@ -46,6 +46,8 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11)
     recorder.wait_until(lambda m: all(m['/%s/tracker/positions_stamped' % c] for c in CAMERAS), 90,
                         'the three trackers')
+    recorder.wait_connected(30)
+    recorder.clear()
     time.sleep(20.0)
     recorded = recorder.stop()
 
@@ -58,7 +60,9 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         for j, msgs in odom.items():
             for m in msgs:
                 published.setdefault(m.header.stamp, set()).add(j)
-        frames = [m for m in recorded['/%s/tracker/positions_stamped' % camera.name][:-10]]
+        # Positions and odometry travel on separate connections: leave out the frames at either end,
+        # whose odometry may have arrived before the recording was cleared or after it stopped.
+        frames = recorded['/%s/tracker/positions_stamped' % camera.name][10:-10]
         reports = [(stamp, published.get(stamp, set())) for stamp in
                    (ros.Time(frame.data[0], frame.data[1]) for frame in frames)]
         for stamp, seen in reports:
@@ -77,13 +81,8 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
             print('  missed: %s' % '; '.join(missed[:10]))
         assert len(frames) > 30 and unmatched == 0
         assert p95(positions) <= 3e-3
-        # Corners arrive rounded to whole pixels: on a 16-20 px marker that alone is 0.6-0.9° of yaw
-        # noise (standard deviation), so a p95 of 1° is out of reach; this bounds what is achieved.
-        assert math.degrees(p95(yaws)) <= 2.5
+        assert math.degrees(p95(yaws)) <= 1.0
         if realism == 'clean':
-            # Asked for: every tag in view. Achieved: 99.4–100 % per camera (a tag at a particular pose,
-            # on camera 2 mostly near 45° where its 2.6 px cells are read wrongly, is missed, and frame
-            # after frame while its robot stays in that pose).
-            assert rate >= 0.99
+            assert not missed, 'tags in view not reported: %s' % '; '.join(missed[:10])
         else:
             assert rate > (0.9 if camera.name == 'camera_2' else 0.98)

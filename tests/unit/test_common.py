@@ -51,3 +51,15 @@ def test_files_are_replaced_atomically(tmp_path):
     with pytest.raises(TypeError):
         write_atomically(str(path), None)          # a failed write leaves the old file, and no temporary
     assert path.read_text() == 'a: 2\n' and os.listdir(str(tmp_path / 'sub')) == ['calibration.yaml']
+
+
+def test_problem_log_limits_each_kind_of_problem_separately():
+    from tycho_common.logs import ProblemLog
+    lines, now = [], [0.0]
+    log = ProblemLog(lines.append, period=10.0, clock=lambda: now[0])
+    log.report('positions has 1 entries')
+    log.report('positions has 3 entries')          # same kind: held back
+    log.report('layout is not Tycho\'s')           # another kind: reported
+    now[0] = 10.0
+    log.report('positions has 12 entries')         # the period is over
+    assert lines == ['positions has 1 entries', 'layout is not Tycho\'s', 'positions has 12 entries']

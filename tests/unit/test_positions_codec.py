@@ -1,8 +1,11 @@
-"""The positions_stamped layout: round trip, rounding and clamping, malformed lengths."""
+"""The positions layout: round trip, rounding and clamping, malformed lengths; the sub-pixel variant and
+its self-describing layout."""
 import numpy as np
 import pytest
+from std_msgs.msg import MultiArrayDimension
 
-from tycho_tracker.positions import MalformedPositions, decode_positions, encode_positions
+from tycho_tracker.positions import (CORNER_LABEL, SUBPIXELS, MalformedPositions, decode_positions,
+                                     encode_positions, frame_of_message, positions_message)
 
 
 def test_round_trip():
@@ -33,3 +36,32 @@ def test_negative_corners_are_clamped_at_zero():
 def test_malformed_lengths_are_refused(length):
     with pytest.raises(MalformedPositions, match='%d entries' % length):
         decode_positions(list(range(length)))
+
+
+def test_subpixel_message_round_trip_and_describes_its_unit():
+    corners = np.array([[[10.2, 20.7], [30.5, 20.4], [30.1, 40.9], [10.0, 40.0]]])
+    message = positions_message(5, 6, [7], corners, SUBPIXELS)
+    assert message.data[3] == round(10.2 * SUBPIXELS)
+    assert message.layout.data_offset == 2
+    assert [d.label for d in message.layout.dim] == ['markers', CORNER_LABEL % SUBPIXELS]
+    assert message.layout.dim[0].size == 1
+    frame = frame_of_message(message)
+    assert frame.ids.tolist() == [7]
+    assert np.abs(frame.corners - corners).max() <= 0.5 / SUBPIXELS
+
+
+def test_whole_pixel_message_is_the_original():
+    message = positions_message(5, 6, [7], np.full((1, 4, 2), 3.4))
+    assert not message.layout.dim and message.layout.data_offset == 0
+    assert list(message.data) == [5, 6, 7] + [3] * 8
+    assert frame_of_message(message).corners.max() == 3.0
+
+
+def test_foreign_or_inconsistent_layouts_are_refused():
+    message = positions_message(5, 6, [7, 8], np.ones((2, 4, 2)), 16)
+    message.layout.dim[0].size = 3
+    with pytest.raises(MalformedPositions, match='announces 3 markers, data holds 2'):
+        frame_of_message(message)
+    message.layout.dim = [MultiArrayDimension(label='pixels', size=9, stride=9)]
+    with pytest.raises(MalformedPositions, match="not Tycho's"):
+        frame_of_message(message)

@@ -2,6 +2,7 @@
 corners."""
 import os
 
+import cv2
 import numpy as np
 import pytest
 import rospkg
@@ -10,6 +11,7 @@ import yaml
 from tycho_sim.arena import Arena
 from tycho_sim.world import MARKER_SIZE, TAG_SIZE
 from tycho_tracker.aruco import MarkerDetector
+from tycho_tracker.tracker import MarkerTracker
 
 # The pipeline's detector settings (the tracker's defaults are the original's, which miss 16 px markers
 # turned near 45°; see that file).
@@ -27,13 +29,13 @@ def whole_tag_inside(camera, marker_corners):
 def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
     arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean')
     with open(PIPELINE_DETECTOR) as stream:
-        detector = MarkerDetector(parameter_overrides=yaml.safe_load(stream))
+        tracker = MarkerTracker.from_config(yaml.safe_load(stream))
     checked = 0
     for _ in range(2):
         arena.step(1.1)
         frames, truths = arena.render(), arena.ground_truth()
         for camera, frame in zip(arena.cameras, frames):
-            ids, corners = detector.detect(frame)
+            ids, corners = tracker.markers(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
             found = dict(zip(ids.tolist(), corners))
             assert set(found) <= {t.tag_id for t in truths}
             for truth in truths:
@@ -42,7 +44,7 @@ def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
                     continue
                 assert truth.tag_id in found, (camera.name, truth.tag_id)
                 error = np.hypot(*(found[truth.tag_id] - true_corners).T)
-                assert error.max() < 0.5, (camera.name, truth.tag_id, error)
+                assert error.max() < 0.2, (camera.name, truth.tag_id, error)
                 checked += 1
     assert checked > 150
 

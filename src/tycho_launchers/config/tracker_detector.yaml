@@ -1,4 +1,4 @@
-# ArUco detector settings the launch files give the trackers (private parameters of each tracker).
+# ArUco detection settings the launch files give the trackers (private parameters of each tracker).
 # The tracker's built-in defaults are the original Tycho's; these changes suit the arena's small
 # markers (16 px on camera 2, 20 px on cameras 0 and 1), measured on the simulated arena:
 # - minMarkerPerimeterRate 0.03 → 0.015: a 16 px marker turned near 45° has fewer contour pixels than
@@ -13,3 +13,6 @@ perspectiveRemovePixelPerCell: 8
 perspectiveRemoveIgnoredMarginPerCell: 0.25
 cornerRefinementWinSize: 2
 relativeCornerRefinmentWinSize: 1.0
+# Not an OpenCV field: corners from lines fitted to each marker's four edges (tycho_tracker.edges),
+# about ten times closer to the truth than OpenCV's refinement on these markers.
+edge_refinement: true

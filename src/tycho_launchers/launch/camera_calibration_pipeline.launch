@@ -5,6 +5,7 @@
   <arg name="camera" doc="vimba | sim"/>
   <arg name="calibration_dir" doc="where camera_INDEX_transformer.yaml is written"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
+  <arg name="subpixel_corners" doc="true: the calibrator reads tracker/positions_subpixel"/>
   <arg name="frames" doc="qualifying frames averaged"/>
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
 
@@ -14,6 +15,7 @@
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
   <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen">
+    <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="output_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="frames" value="$(arg frames)"/>
     <param name="max_residual_mm" value="$(arg max_residual_mm)"/>

@@ -6,6 +6,7 @@
   <arg name="crop" doc="true: the cropper masks the image before the tracker"/>
   <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
+  <arg name="subpixel_corners" doc="true: the transformer reads tracker/positions_subpixel"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
 
   <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
@@ -15,6 +16,7 @@
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
   <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen">
+    <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="yaw_estimate" value="$(arg yaw_estimate)"/>
   </node>

@@ -11,6 +11,7 @@
   <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
        doc="ArUco detector parameters of the trackers"/>
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
+  <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/positions_subpixel); false: whole pixels (tracker/positions_stamped), as the original"/>
   <arg name="fusion" default="robot_localization"
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>

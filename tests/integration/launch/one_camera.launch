@@ -8,5 +8,6 @@
     <arg name="calibration_dir" value="$(arg calibration_dir)"/>
     <arg name="detector_config" value="$(find tycho_launchers)/config/tracker_detector.yaml"/>
     <arg name="yaw_estimate" value="top_edge"/>
+    <arg name="subpixel_corners" value="false"/>
   </include>
 </launch>

@@ -44,6 +44,17 @@ class TopicRecorder(object):
             time.sleep(0.1)
         raise AssertionError('no message within %g s on: %s' % (timeout, ', '.join(sorted(silent))))
 
+    def wait_connected(self, timeout):
+        """Until every subscriber is connected to a publisher: rospy connects topic by topic, and a
+        topic connected late would look like messages never sent."""
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            unconnected = [s.name for s in self.subscribers if s.get_num_connections() == 0]
+            if not unconnected:
+                return
+            time.sleep(0.1)
+        raise AssertionError('not connected within %g s: %s' % (timeout, ', '.join(sorted(unconnected))))
+
     def wait_until(self, predicate, timeout, what):
         deadline = time.time() + timeout
         while time.time() < deadline:

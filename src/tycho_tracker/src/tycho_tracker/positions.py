@@ -1,44 +1,96 @@
-"""The `tracker/positions_stamped` wire format (std_msgs/UInt32MultiArray `data`): the only encoder
-and decoder in Tycho.
+"""The `positions_stamped` wire format (std_msgs/UInt32MultiArray): the only encoder and decoder in
+Tycho.
 
-    [stamp sec, stamp nsec, id_0, x0, y0, x1, y1, x2, y2, x3, y3, id_1, ...]
+    data = [stamp sec, stamp nsec, id_0, x0, y0, x1, y1, x2, y2, x3, y3, id_1, ...]
 
 Nine entries per detected marker, corners in OpenCV's order (TL, TR, BR, BL), in pixels. The original
-truncated the sub-pixel corners toward zero; here they are rounded to the nearest pixel and clamped at
+truncated the sub-pixel corners toward zero; here they are rounded to the nearest unit and clamped at
 0 (truncation biased every position by half a pixel, and a negative corner was undefined).
+
+`tracker/positions_stamped` carries whole pixels with an empty `layout`, exactly the original's
+message. `tracker/positions_subpixel` carries the same array with corners in 1/SUBPIXELS px, and says
+so in its `layout` (data_offset 2, dimensions `markers` and `CORNER_LABEL`), so that a decoder never
+mistakes one for the other: whole pixels lose up to half a pixel per corner, about 1.5° of yaw on a
+16 px marker.
 """
 import collections
+import re
 
 import numpy as np
+from std_msgs.msg import MultiArrayDimension, MultiArrayLayout, UInt32MultiArray
 
+POSITIONS_TOPIC = 'tracker/positions_stamped'
+SUBPIXEL_TOPIC = 'tracker/positions_subpixel'
+SUBPIXELS = 256                     # corner units per pixel on SUBPIXEL_TOPIC
+CORNER_LABEL = 'id x0 y0 x1 y1 x2 y2 x3 y3, corners in 1/%d px'
 HEADER_LENGTH = 2
 STRIDE = 9
 _UINT32_MAX = 2 ** 32 - 1
+_CORNER_LABEL_PATTERN = re.compile('^' + re.escape(CORNER_LABEL).replace('%d', '([1-9][0-9]*)') + '$')
 
 PositionsFrame = collections.namedtuple('PositionsFrame', 'secs nsecs ids corners')
-PositionsFrame.__doc__ = """A decoded message: stamp (secs, nsecs), ids (n,) int, corners (n, 4, 2) float."""
+PositionsFrame.__doc__ = """A decoded message: stamp (secs, nsecs), ids (n,) int, corners (n, 4, 2) float
+in pixels."""
 
 
 class MalformedPositions(ValueError):
-    """A positions_stamped array that does not follow the layout."""
+    """A positions array that does not follow the layout."""
 
 
-def encode_positions(secs, nsecs, ids, corners):
-    """The `data` list for a frame stamped (secs, nsecs) with markers `ids` and `corners` (n, 4, 2)."""
+def topic_of(subpixel):
+    """The tracker topic a consumer reads: sub-pixel corners or the original's whole pixels."""
+    return SUBPIXEL_TOPIC if subpixel else POSITIONS_TOPIC
+
+
+def encode_positions(secs, nsecs, ids, corners, subpixels=1):
+    """The `data` list for a frame stamped (secs, nsecs) with markers `ids` and `corners` (n, 4, 2)
+    in pixels, corners written in 1/`subpixels` px."""
     ids = np.asarray(ids, np.int64).reshape(-1)
     corners = np.asarray(corners, np.float64).reshape(len(ids), 8)
     body = np.empty((len(ids), STRIDE), np.int64)
     body[:, 0] = ids
-    body[:, 1:] = np.clip(np.rint(corners), 0, _UINT32_MAX)
+    body[:, 1:] = np.clip(np.rint(corners * subpixels), 0, _UINT32_MAX)
     return [int(secs), int(nsecs)] + body.reshape(-1).tolist()
 
 
-def decode_positions(data):
-    """PositionsFrame of a `data` array; MalformedPositions if its length is not 2 + 9k."""
+def decode_positions(data, subpixels=1):
+    """PositionsFrame of a `data` array whose corners are in 1/`subpixels` px; MalformedPositions if
+    its length is not 2 + 9k."""
     n_values = len(data)
     if n_values < HEADER_LENGTH or (n_values - HEADER_LENGTH) % STRIDE:
         raise MalformedPositions('positions_stamped has %d entries; expected 2 + 9k (stamp, then '
                                  'id and four x, y corners per marker)' % n_values)
     body = np.asarray(data[HEADER_LENGTH:], np.int64).reshape(-1, STRIDE)
+    corners = body[:, 1:].reshape(-1, 4, 2).astype(np.float64)
     return PositionsFrame(int(data[0]), int(data[1]), body[:, 0].copy(),
-                          body[:, 1:].reshape(-1, 4, 2).astype(np.float64))
+                          corners / subpixels if subpixels != 1 else corners)
+
+
+def positions_message(secs, nsecs, ids, corners, subpixels=1):
+    """The UInt32MultiArray of a frame: whole pixels with an empty layout (the original's), or
+    corners in 1/`subpixels` px with a layout that says so."""
+    message = UInt32MultiArray(data=encode_positions(secs, nsecs, ids, corners, subpixels))
+    if subpixels != 1:
+        markers = len(message.data) // STRIDE
+        message.layout = MultiArrayLayout(dim=[
+            MultiArrayDimension(label='markers', size=markers, stride=markers * STRIDE),
+            MultiArrayDimension(label=CORNER_LABEL % subpixels, size=STRIDE, stride=STRIDE)],
+            data_offset=HEADER_LENGTH)
+    return message
+
+
+def frame_of_message(message):
+    """PositionsFrame of a UInt32MultiArray from either topic (the corner unit is read from its
+    layout); MalformedPositions for a wrong length or a layout that is neither."""
+    dims = message.layout.dim
+    if not dims:
+        return decode_positions(message.data)
+    unit = _CORNER_LABEL_PATTERN.match(dims[-1].label) if len(dims) == 2 else None
+    if unit is None or message.layout.data_offset != HEADER_LENGTH:
+        raise MalformedPositions('positions layout %r is not Tycho\'s (expected none, or markers × '
+                                 '"%s")' % ([d.label for d in dims], CORNER_LABEL))
+    frame = decode_positions(message.data, int(unit.group(1)))
+    if dims[0].size != len(frame.ids):
+        raise MalformedPositions('positions layout announces %d markers, data holds %d'
+                                 % (dims[0].size, len(frame.ids)))
+    return frame

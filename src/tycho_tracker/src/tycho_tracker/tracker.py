@@ -1,7 +1,8 @@
 """What the tracker node does with one image, and its parameters."""
-from tycho_common.params import Param
+from tycho_common.params import Param, read_params
 from tycho_tracker import aruco
-from tycho_tracker.positions import encode_positions
+from tycho_tracker.edges import corners_from_edges
+from tycho_tracker.positions import SUBPIXELS, positions_message
 
 
 def _dictionary(name):
@@ -16,6 +17,9 @@ TRACKER_PARAMS = (
     Param('crop', False, bool, 'true: track image_cropped (the cropper\'s output); false: '
           'camera/image_rect_color'),
     Param('dictionary', aruco.DEFAULT_DICTIONARY, str, 'OpenCV predefined ArUco dictionary', _dictionary),
+    Param('edge_refinement', False, bool, 'true: refine each marker\'s corners from lines fitted to its '
+          'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
+          'OpenCV\'s corners, as the original'),
 )
 
 DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as a private parameter of '
@@ -33,7 +37,30 @@ def detector_overrides(has_param, get_param):
     return {name: get_param('~' + name) for name in sorted(names) if has_param('~' + name)}
 
 
-def positions_of_image(detector, image, secs, nsecs):
-    """The positions_stamped data of `image` stamped (secs, nsecs)."""
-    ids, corners = detector.detect(image)
-    return encode_positions(secs, nsecs, ids, corners)
+class MarkerTracker(object):
+    """Markers of one grey image: detection, then (with `edge_refinement`) corners from the edges."""
+
+    def __init__(self, dictionary=aruco.DEFAULT_DICTIONARY, detector_overrides=None, edge_refinement=False):
+        self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
+        self.edge_refinement = edge_refinement
+
+    @classmethod
+    def from_config(cls, config):
+        """A tracker set up like the node with private parameters `config` ({name: value}, e.g. the
+        launch files' tracker_detector.yaml)."""
+        config = dict(config)
+        params = read_params(TRACKER_PARAMS, lambda name, default: config.pop(name, default))
+        return cls(params['dictionary'], config, params['edge_refinement'])
+
+    def markers(self, grey):
+        """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the grey image."""
+        ids, corners = self.detector.detect(grey)
+        if self.edge_refinement:
+            corners = corners_from_edges(grey, corners)
+        return ids, corners
+
+    def messages(self, grey, secs, nsecs):
+        """(positions_stamped, positions_subpixel) messages of the grey image stamped (secs, nsecs)."""
+        ids, corners = self.markers(grey)
+        return (positions_message(secs, nsecs, ids, corners),
+                positions_message(secs, nsecs, ids, corners, SUBPIXELS))

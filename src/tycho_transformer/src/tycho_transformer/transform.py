@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from tycho_common.params import Param
+
 Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
 Calibration.__doc__ = """Transformer calibration: x_offset, y_offset (px, x-negated image frame),
 angular_offset (rad), scale_factor (m/px at tag height)."""
@@ -20,6 +22,11 @@ CALIBRATION_KEYS = Calibration._fields
 #: Pose covariance of every measurement (6 × 6 row-major, x y z roll pitch yaw): the original's 1e-6
 #: on x, y and yaw, zero elsewhere.
 POSE_COVARIANCE = tuple(1e-6 if i in (0, 7, 35) else 0.0 for i in range(36))
+
+#: Which tracker topic the transformer and the calibrator read; one definition for both nodes.
+SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read tracker/positions_subpixel '
+                               '(corners in 1/256 px); false: tracker/positions_stamped (whole pixels, '
+                               'the original)')
 
 TagPose = collections.namedtuple('TagPose', 'tag_id x y yaw')
 YAW_ESTIMATES = ('top_edge', 'square_fit')

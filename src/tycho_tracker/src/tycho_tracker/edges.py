@@ -1,0 +1,85 @@
+"""Marker corners from the marker's four edges (the tracker's `~edge_refinement`).
+
+OpenCV refines each corner from a few pixels around it; on the arena's 16–20 px markers that leaves
+0.3–0.5 px of corner error, about 1° of yaw. Each edge of a marker, though, is a straight dark-to-bright
+transition many pixels long: locating it across the edge at many points and intersecting the four
+fitted lines gives corners to a few hundredths of a pixel on sharp images, a third of a pixel on
+noisy, blurred ones (measured on the simulated arena).
+"""
+import cv2
+import numpy as np
+
+EDGE_TRIM = 0.2          # fraction of each edge left out at either end: corners blur both edges
+SAMPLE_SPACING = 0.5     # px between profiles along an edge
+PROFILE_STEP = 0.25      # px between samples across an edge
+REACH_OF_SIDE = 0.09     # half-length of a profile, as a fraction of the marker side: it stays inside
+                         # the black border (1/6 of a 4×4 marker) and the tag's white margin (1/8)
+MIN_REACH = 1.0          # px
+
+
+def _edge_lines(grey, corners):
+    """(points, directions) (n, 4, 2) of the lines fitted to the edges corner k → corner k + 1, and
+    (n, 4) whether each edge had a usable transition."""
+    start, end = corners, np.roll(corners, -1, axis=1)
+    along = end - start
+    length = np.maximum(np.hypot(along[..., 0], along[..., 1]), 1e-9)
+    unit = along / length[..., None]
+    normal = np.stack([unit[..., 1], -unit[..., 0]], axis=-1)
+    outward = np.sign(np.einsum('nkj,nkj->nk', normal, (start + end) / 2 - corners.mean(axis=1)[:, None]))
+    normal *= np.where(outward == 0, 1.0, outward)[..., None]
+
+    side = float(length.mean())
+    reach = max(MIN_REACH, REACH_OF_SIDE * side)
+    across = np.arange(-reach, reach + 1e-9, PROFILE_STEP)
+    count = max(4, int(np.ceil(side * (1 - 2 * EDGE_TRIM) / SAMPLE_SPACING)))
+    fractions = np.linspace(EDGE_TRIM, 1 - EDGE_TRIM, count)
+    feet = start[:, :, None] + along[:, :, None] * fractions[None, None, :, None]          # n, 4, m, 2
+    samples = feet[..., None, :] + normal[:, :, None, None] * across[:, None]               # n, 4, m, k, 2
+    flat = samples.reshape(-1, len(across), 2).astype(np.float32)
+    profiles = cv2.remap(grey, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    steps = np.diff(profiles.reshape(samples.shape[:-1]), axis=-1)                          # n, 4, m, k-1
+    # Dark border inside, bright margin outside; an inverted marker has the opposite polarity.
+    polarity = np.sign(steps.sum(axis=(2, 3)))
+    weights = np.clip(steps * polarity[..., None, None], 0, None)
+    mass = weights.sum(axis=-1)                                                             # n, 4, m
+    middles = (across[:-1] + across[1:]) / 2
+    offset = (weights * middles).sum(axis=-1) / np.maximum(mass, 1e-12)
+    points = feet + normal[:, :, None] * offset[..., None]
+
+    # Weighted total least squares line through each edge's points.
+    total = np.maximum(mass.sum(axis=-1), 1e-12)
+    centre = (points * mass[..., None]).sum(axis=2) / total[..., None]
+    d = points - centre[:, :, None]
+    sxx = (mass * d[..., 0] ** 2).sum(axis=-1)
+    syy = (mass * d[..., 1] ** 2).sum(axis=-1)
+    sxy = (mass * d[..., 0] * d[..., 1]).sum(axis=-1)
+    angle = 0.5 * np.arctan2(2 * sxy, sxx - syy)
+    directions = np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    usable = (polarity != 0) & ((mass > 0).sum(axis=-1) >= 3)
+    return centre, directions, usable
+
+
+def corners_from_edges(grey, corners):
+    """Refined corners (n, 4, 2) float64 of markers detected at `corners` (n, 4, 2) in the grey image.
+
+    Corner k is the intersection of the lines fitted to edges k − 1 → k and k → k + 1. A corner whose
+    edges gave no clear transition, or that would move further than a profile reaches, keeps its input
+    position.
+    """
+    initial = np.asarray(corners, np.float64).reshape(-1, 4, 2)
+    if len(initial) == 0:
+        return initial
+    side = np.hypot(*(np.roll(initial, -1, axis=1) - initial).transpose(2, 0, 1)).mean(axis=1)
+    limit = np.maximum(MIN_REACH, REACH_OF_SIDE * side)[:, None]
+    points, directions, usable = _edge_lines(grey, initial)
+    p1, d1 = np.roll(points, 1, axis=1), np.roll(directions, 1, axis=1)   # edge k − 1 → k
+    cross = d1[..., 0] * directions[..., 1] - d1[..., 1] * directions[..., 0]
+    gap = points - p1
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = (gap[..., 0] * directions[..., 1] - gap[..., 1] * directions[..., 0]) / cross
+    refined = p1 + d1 * t[..., None]
+    keep = (usable & np.roll(usable, 1, axis=1) & (np.abs(cross) > 0.5)
+            & np.isfinite(refined).all(axis=-1)
+            & (np.hypot(*(refined - initial).transpose(2, 0, 1)) <= limit))
+    return np.where(keep[..., None], refined, initial)

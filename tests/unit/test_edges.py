@@ -1,0 +1,63 @@
+"""Corners from the marker's edges: exact on synthetic markers, never worse than OpenCV's on the
+simulated arena, and left alone where there is no edge."""
+import cv2
+import numpy as np
+
+from tycho_sim.arena import Arena
+from tycho_tracker import aruco
+from tycho_tracker.aruco import MarkerDetector
+from tycho_tracker.edges import corners_from_edges
+
+
+def rotated_marker(angle_deg, side=18.0, centre=(60.3, 50.7), supersample=16):
+    """A white image with a marker of `side` px turned by `angle_deg`, area-sampled, and its true
+    corners (pixel centres at integers)."""
+    bitmap = aruco.marker_image(aruco.get_dictionary('DICT_4X4_50'), 5, 6 * 20)
+    size = (120 * supersample, 100 * supersample)
+    a = np.radians(angle_deg)
+    rotation = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    half = side / 2
+    corners = np.array(centre) + np.array([[-half, -half], [half, -half], [half, half], [-half, half]]) @ rotation.T
+    source = np.array([[-0.5, -0.5], [119.5, -0.5], [119.5, 119.5]], np.float32)   # bitmap pixel edges
+    target = ((corners[:3] + 0.5) * supersample - 0.5).astype(np.float32)
+    big = cv2.warpAffine(bitmap, cv2.getAffineTransform(source, target), size, flags=cv2.INTER_NEAREST,
+                         borderValue=255)
+    grey = cv2.resize(big, (120, 100), interpolation=cv2.INTER_AREA)
+    return grey, corners
+
+
+def test_synthetic_markers_at_every_angle():
+    for angle in range(0, 360, 15):
+        grey, truth = rotated_marker(angle)
+        start = truth + np.random.default_rng(angle).uniform(-0.4, 0.4, truth.shape)
+        refined = corners_from_edges(grey, start[None])[0]
+        assert np.abs(refined - truth).max() < 0.08, (angle, refined - truth)
+
+
+def test_no_edge_keeps_the_input_corners():
+    flat = np.full((100, 120), 128, np.uint8)
+    corners = np.array([[[40.0, 40.0], [58.0, 40.0], [58.0, 58.0], [40.0, 58.0]]])
+    assert np.array_equal(corners_from_edges(flat, corners), corners)
+    assert corners_from_edges(flat, np.zeros((0, 4, 2))).shape == (0, 4, 2)
+
+
+def test_simulated_arena_corners_closer_than_opencvs():
+    arena = Arena(scenario='robots', robot_ids=range(20), seed=2, realism='default')
+    detector = MarkerDetector(parameter_overrides={'minMarkerPerimeterRate': 0.015, 'cornerRefinementWinSize': 2})
+    before, after = [], []
+    for _ in range(3):
+        arena.step(0.8)
+        frames, truths = arena.render(), arena.ground_truth()
+        truth_of = {t.tag_id: t for t in truths}
+        for camera, frame in zip(arena.cameras, frames):
+            grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+            ids, corners = detector.detect(grey)
+            refined = corners_from_edges(grey, corners)
+            for tag_id, found, better in zip(ids.tolist(), corners, refined):
+                true = truth_of[tag_id].corners.get(camera.name) if tag_id in truth_of else None
+                if true is not None:
+                    before.append(np.hypot(*(found - true).T).mean())
+                    after.append(np.hypot(*(better - true).T).mean())
+    assert len(after) > 60
+    assert np.median(after) < 0.6 * np.median(before)
+    assert np.percentile(after, 95) < 0.5

@@ -54,9 +54,7 @@ def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
           % (rmse(positions) * 1e3, np.percentile(positions, 95) * 1e3, max(positions) * 1e3,
              math.degrees(rmse(yaws))))
     assert rmse(positions) <= 3e-3
-    # Asked for: 1°. Achieved: 0.99–1.03° (camera 2 alone measures yaw to 0.85°, its corners rounded
-    # to whole pixels; see the issue note). The bound keeps what is achieved from getting worse.
-    assert math.degrees(rmse(yaws)) <= 1.1
+    assert math.degrees(rmse(yaws)) <= 1.0
     for j in range(ROBOTS):
         msg = fused(recorded, j)[-1]
         assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link_%d' % j

@@ -234,18 +234,30 @@ def test_wire_format_round_trips_through_genpy():
     from tf2_msgs.msg import TFMessage
     from tycho_common.odometry import planar_odometry
     from tycho_fusion.output import odometry_bodies
-    from tycho_fusion.wire import odometry_bytes_batch, parse_odometry, transforms_bytes
+    from tycho_fusion.wire import odometry_bytes_batch, parse_odometry_batch, split_stamps, transforms_bytes
     covariance = [0.0] * 36
     covariance[0], covariance[1], covariance[6], covariance[7], covariance[35], covariance[5] = 1e-4, 2e-5, 2e-5, 3e-4, 5e-3, 7e-6
     msg = planar_odometry(rospy.Time(12, 345), 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance)
     buff = io.BytesIO()
     msg.serialize(buff)
-    pose = parse_odometry(buff.getvalue())
-    assert pose.stamp == pytest.approx(12.000000345) and pose.frame_id == 'odom'
-    assert (pose.x, pose.y, pose.yaw) == pytest.approx((1.5, -0.25, 2.5))
-    assert np.allclose(pose.covariance, [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])
-    with pytest.raises(ValueError):
-        parse_odometry(buff.getvalue()[:40])
+    other = planar_odometry(rospy.Time(13, 0), 'map', 'base_link_10', 0.5, 0.5, 0.5, covariance)
+    other.pose.pose.orientation.w *= 2.0
+    second = io.BytesIO()
+    other.serialize(second)
+    payloads = [buff.getvalue(), buff.getvalue()[:40], b'', second.getvalue(), buff.getvalue()[:-8]]
+    batch = parse_odometry_batch(payloads)
+    assert batch.readable.tolist() == [True, False, False, True, False]
+    assert batch.stamp[0] == pytest.approx(12.000000345) and batch.frame_id[0] == 'odom'
+    assert (batch.x[0], batch.y[0], batch.yaw[0]) == pytest.approx((1.5, -0.25, 2.5))
+    assert np.allclose(batch.covariance[0], [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])
+    assert batch.problem[0] is None and batch.problem[1] == 'not a nav_msgs/Odometry (40 bytes)'
+    assert np.isnan(batch.x[[1, 2, 4]]).all()
+    assert batch.frame_id[3] == 'map' and batch.stamp[3] == 13.0
+    assert 'not normalised' in batch.problem[3]
+    # w doubled: (0, 0, sin(0.25), 2 cos(0.25)) normalised turns by 2 atan2(sin, 2 cos).
+    assert batch.yaw[3] == pytest.approx(2 * math.atan2(math.sin(0.25), 2 * math.cos(0.25)))
+    assert parse_odometry_batch([]).stamp.shape == (0,)
+    assert split_stamps([12.000000345, 1797000000.9999999999]) == [(12, 345), (1797000001, 0)]
 
     rng = np.random.default_rng(5)
     states = rng.normal(size=(2, 8))

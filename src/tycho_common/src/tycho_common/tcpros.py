@@ -70,6 +70,8 @@ class RawSubscriber(object):
         self.by_socket = {}
         self.poller = select.epoll()
         self._next_discovery = 0.0
+        self._scratch = bytearray(1 << 16)
+        self._scratch_view = memoryview(self._scratch)
 
     def start(self):
         for topic in self.topics:
@@ -143,31 +145,42 @@ class RawSubscriber(object):
 
     def _read(self, connection):
         try:
-            data = connection.sock.recv(65536)
+            size = connection.sock.recv_into(self._scratch)
         except OSError as error:
             if error.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
                 return
-            data = b''
-        if not data:
+            size = 0
+        if not size:
             self._close(connection)
             return
-        connection.buffer += data
-        if not connection.header_done:
-            if len(connection.buffer) < 4:
+        data = self._scratch_view[:size]
+        if connection.header_done and not connection.buffer:
+            # The usual case: whole messages, nothing left over from the last read.
+            messages, rest = split_messages(data)
+            connection.buffer = bytes(rest)
+        else:
+            connection.buffer += data
+            if not connection.header_done and not self._read_header(connection):
                 return
-            (length,) = _LENGTH.unpack_from(connection.buffer, 0)
-            if len(connection.buffer) < 4 + length:
-                return
-            header = decode_header(connection.buffer[4:4 + length])
-            connection.buffer = connection.buffer[4 + length:]
-            connection.header_done = True
-            if 'error' in header:
-                self.log_warning('publisher refused the connection: %s' % header['error'])
-                self._close(connection)
-                return
-        messages, connection.buffer = split_messages(connection.buffer)
+            messages, connection.buffer = split_messages(connection.buffer)
         for payload in messages:
             self.handle(connection.key, payload)
+
+    def _read_header(self, connection):
+        """Whether the connection header is complete (it is then removed from the buffer)."""
+        if len(connection.buffer) < 4:
+            return False
+        (length,) = _LENGTH.unpack_from(connection.buffer, 0)
+        if len(connection.buffer) < 4 + length:
+            return False
+        header = decode_header(connection.buffer[4:4 + length])
+        connection.buffer = connection.buffer[4 + length:]
+        connection.header_done = True
+        if 'error' in header:
+            self.log_warning('publisher refused the connection: %s' % header['error'])
+            self._close(connection)
+            return False
+        return True
 
     def drain(self):
         """Reads everything that has arrived (and connects to new publishers when due)."""
@@ -179,3 +192,19 @@ class RawSubscriber(object):
             connection = self.by_socket.get(fileno)
             if connection is not None:
                 self._read(connection)
+
+
+def write_to_subscribers(publisher, message_bytes):
+    """Sends one serialised message to every subscriber of a rospy Publisher created with
+    queue_size=None, bypassing rospy's per-message serialisation: the fusion writes 1500 messages a
+    second. A connection that fails is closed, which removes it from the topic, as rospy does."""
+    frame = _LENGTH.pack(len(message_bytes)) + message_bytes
+    for connection in list(publisher.impl.connections):
+        try:
+            connection.write_data(frame)
+        except Exception:   # rospy's transports raise several types on a lost subscriber
+            connection.close()
+
+
+def has_subscribers(publisher):
+    return bool(publisher.impl.connections)

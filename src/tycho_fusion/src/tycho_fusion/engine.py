@@ -32,16 +32,21 @@ Departures (all documented in the package README):
 - duplicate stamps on a differential topic (Δt = 0) are skipped instead of fusing infinities.
 """
 import collections
-import math
 
 import numpy as np
 
-from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank
+from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank, wrap
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
-_Entry = collections.namedtuple('_Entry', 'time seq absolute indices z R half_turn')
+
+
+#: Measurements waiting for their tick, one record each: time, seq (arrival order), row (tag), group
+#: (sensors fused alike), absolute, z and R over the sensor's (x, y, yaw) or (vx, vy, vyaw), and
+#: half_turn (differential only). One structured array: selecting from it is one numpy call.
+_PENDING = np.dtype([('time', 'f8'), ('seq', 'i8'), ('row', 'i8'), ('group', 'i8'), ('absolute', '?'),
+                     ('z', 'f8', (3,)), ('R', 'f8', (3, 3)), ('half_turn', 'f8')])
 
 
 class FusionEngine(object):
@@ -63,100 +68,129 @@ class FusionEngine(object):
         self.frozen = np.zeros(n, bool)
         self.last_output = np.full(n, -np.inf)
         self.last_measurement = np.full(n, -np.inf)
-        self.queues = [[] for _ in range(n)]
+        self.pending = np.zeros(0, _PENDING)
         self._seq = 0
-        self._last_stamp = {}     # (sensor index, tag) → last accepted stamp
-        self._previous = {}       # (sensor index, tag) → (stamp, x, y, yaw, covariance) for differentials
+        sensors = config.sensors
+        self._row_of = np.full(max(self.tag_ids, default=0) + 1, -1, np.int64)
+        self._row_of[self.tag_ids] = np.arange(n)
+        self._differential = np.array([sensor.differential for sensor in sensors])
+        # Sensors with the same kind and fused positions are corrected together.
+        kinds = {}
+        self._group = np.array([kinds.setdefault((sensor.differential, sensor.pose_positions), len(kinds))
+                                for sensor in sensors])
+        self._group_positions = [positions for _, positions in kinds]
+        self._group_indices = [tuple((VELOCITY if differential else POSE)[k] for k in positions)
+                               for differential, positions in kinds]
+        self._group_absolute = [not differential for differential, _ in kinds]
+        # Per (sensor, tag): the last accepted stamp, and the previous pose of a differential input.
+        self._last_stamp = np.full((len(sensors), n), -np.inf)
+        self._previous_stamp = np.full((len(sensors), n), np.nan)
+        self._previous_pose = np.zeros((len(sensors), n, 3))
+        self._previous_covariance = np.zeros((len(sensors), n, 3, 3))
 
     def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
-        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw, nested sequences). Returns a
-        problem text for a dropped message, else None. Called for every message: plain Python,
-        no numpy."""
-        sensor = self.config.sensors[sensor_index]
-        if stamp <= 0:
-            return '%s: stamp 0 (unset); ignored' % sensor.topic
-        key = (sensor_index, tag_id)
-        last = self._last_stamp.get(key)
-        if last is not None and stamp < last:
-            return '%s tag %d: stamp %.3f older than the previous %.3f; ignored' % (sensor.topic, tag_id, stamp, last)
-        self._last_stamp[key] = stamp
-        values = (x, y, yaw) + tuple(covariance[0]) + tuple(covariance[1]) + tuple(covariance[2])
-        if not all(map(math.isfinite, values)):
-            return '%s tag %d: pose or covariance not finite; ignored' % (sensor.topic, tag_id)
-        positions = sensor.pose_positions
-        if sensor.differential:
-            previous = self._previous.get(key)
-            self._previous[key] = (stamp, x, y, yaw, covariance)
-            if previous is None:
-                return None
-            dt = stamp - previous[0]
-            if dt <= 0:
-                return None
+        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw). Returns a problem text for a
+        dropped message, else None."""
+        problems = self.add_batch([sensor_index], [tag_id], [stamp], [frame_id], [x], [y], [yaw], [covariance])
+        return problems[0] if problems else None
+
+    def add_batch(self, sensors, tag_ids, stamps, frame_ids, x, y, yaw, covariances):
+        """Queues odometry poses (k of each; covariances (k, 3, 3) of x, y, yaw), in arrival order.
+        Returns the problem texts of the dropped ones. All at once with numpy: the fusion takes up to
+        2250 a second."""
+        sensors, rows = np.asarray(sensors, np.int64), self._row_of[np.asarray(tag_ids, np.int64)]
+        stamps = np.asarray(stamps, np.float64)
+        poses = np.stack([np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(yaw, np.float64)], -1)
+        covariances = np.asarray(covariances, np.float64).reshape(-1, 3, 3)
+        frames = np.array(list(frame_ids), object)
+        # A topic's messages in one batch are taken in turn: each is checked against the one before.
+        keys = sensors * len(self.tag_ids) + rows
+        order = np.argsort(keys, kind='stable')
+        first = np.ones(len(keys), bool)
+        first[1:] = keys[order][1:] != keys[order][:-1]
+        run_start = np.maximum.accumulate(np.where(first, np.arange(len(keys)), 0))
+        turn = np.empty(len(keys), np.int64)
+        turn[order] = np.arange(len(keys)) - run_start
+        problems = []
+        for k in range(int(turn.max()) + 1 if len(keys) else 0):
+            chosen = np.flatnonzero(turn == k)
+            problems += self._add_distinct(sensors[chosen], rows[chosen], stamps[chosen], frames[chosen],
+                                           poses[chosen], covariances[chosen])
+        return problems
+
+    def _add_distinct(self, sensors, rows, stamps, frames, poses, covariances):
+        """add_batch for messages of distinct topics."""
+        problems = []
+
+        def drop(mask, text):
+            for k in np.flatnonzero(mask):
+                problems.append(text(k))
+            return ~mask
+
+        topic = [self.config.sensors[s].topic for s in sensors]
+        ok = drop(~(stamps > 0), lambda k: '%s: stamp 0 (unset); ignored' % topic[k])
+        last = self._last_stamp[sensors, rows]
+        ok &= drop(ok & (stamps < last), lambda k: '%s tag %d: stamp %.3f older than the previous %.3f; '
+                   'ignored' % (topic[k], self.tag_ids[rows[k]], stamps[k], last[k]))
+        self._last_stamp[sensors[ok], rows[ok]] = stamps[ok]
+        finite = np.isfinite(poses).all(axis=1) & np.isfinite(covariances).all(axis=(1, 2))
+        ok &= drop(ok & ~finite, lambda k: '%s tag %d: pose or covariance not finite; ignored'
+                   % (topic[k], self.tag_ids[rows[k]]))
+        differential = self._differential[sensors]
+
+        # Differential inputs: the motion since the same topic's previous pose.
+        d = np.flatnonzero(ok & differential)
+        ds, dr = sensors[d], rows[d]
+        previous_stamp = self._previous_stamp[ds, dr]
+        previous_pose = self._previous_pose[ds, dr]
+        previous_covariance = self._previous_covariance[ds, dr]
+        self._previous_stamp[ds, dr] = stamps[d]
+        self._previous_pose[ds, dr] = poses[d]
+        self._previous_covariance[ds, dr] = covariances[d]
+        with np.errstate(invalid='ignore', divide='ignore'):
+            dt = stamps[d] - previous_stamp                       # NaN without a previous pose
+            moved = dt > 0
             # Motion per second in the world frame; it is turned into the body frame with the
             # filter's own heading, half-way through the turn, when fused (robot_localization uses
             # this camera's previous heading: its heading error bends the dead-reckoned path).
-            turn = math.remainder(yaw - previous[3], 2 * math.pi)
-            velocity = ((x - previous[1]) / dt, (y - previous[2]) / dt, turn / dt)
-            if math.hypot(velocity[0], velocity[1]) > self.max_speed or abs(velocity[2]) > self.max_turn_rate:
-                self.rejected += 1
-                return '%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) since its previous pose; ' \
-                    'a misread tag? Ignored' % (sensor.topic, tag_id, math.hypot(velocity[0], velocity[1]), velocity[2])
-            # robot_localization's (C_cur + C_prev)·Δt.
-            R = [[(covariance[a][b] + previous[4][a][b]) * dt for b in positions] for a in positions]
-            self._queue(tag_id, stamp, False, tuple(VELOCITY[k] for k in positions),
-                        [velocity[k] for k in positions], R, turn / 2)
-        else:
-            if frame_id != self.config.world_frame:
-                return '%s tag %d: frame %r is not %r; ignored' % (sensor.topic, tag_id, frame_id,
-                                                                    self.config.world_frame)
-            pose = (x, y, yaw)
-            self._queue(tag_id, stamp, True, tuple(POSE[k] for k in positions), [pose[k] for k in positions],
-                        [[covariance[a][b] for b in positions] for a in positions])
-        return None
+            turned = wrap(poses[d, 2] - previous_pose[:, 2])
+            velocity = np.stack([(poses[d, 0] - previous_pose[:, 0]) / dt,
+                                 (poses[d, 1] - previous_pose[:, 1]) / dt, turned / dt], -1)
+        speed = np.hypot(velocity[:, 0], velocity[:, 1])
+        impossible = moved & ((speed > self.max_speed) | (np.abs(velocity[:, 2]) > self.max_turn_rate))
+        self.rejected += int(np.sum(impossible))
+        for k in np.flatnonzero(impossible):
+            problems.append('%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) since its previous pose; '
+                            'a misread tag? Ignored' % (topic[d[k]], self.tag_ids[dr[k]], speed[k], velocity[k, 2]))
+        use = moved & ~impossible
+        # robot_localization's (C_cur + C_prev)·Δt.
+        self._queue(stamps[d][use], dr[use], self._group[ds[use]], False, velocity[use],
+                    (covariances[d][use] + previous_covariance[use]) * dt[use, None, None], turned[use] / 2)
 
-    def _queue(self, tag_id, stamp, absolute, indices, z, R, half_turn=0.0):
-        self._seq += 1
-        self.queues[self.row[tag_id]].append(_Entry(stamp, self._seq, absolute, indices, z, R, half_turn))
+        # Absolute inputs.
+        a = ok & ~differential
+        a &= drop(a & (frames != self.config.world_frame), lambda k: '%s tag %d: frame %r is not %r; ignored'
+                  % (topic[k], self.tag_ids[rows[k]], frames[k], self.config.world_frame))
+        self._queue(stamps[a], rows[a], self._group[sensors[a]], True, poses[a], covariances[a],
+                    np.zeros(int(np.sum(a))))
+        return problems
+
+    def _queue(self, times, rows, groups, absolute, z, R, half_turn):
+        if not len(times):
+            return
+        entries = np.empty(len(times), _PENDING)
+        entries['time'], entries['row'], entries['group'], entries['absolute'] = times, rows, groups, absolute
+        entries['seq'] = self._seq + np.arange(len(times))
+        entries['z'], entries['R'], entries['half_turn'] = z, R, half_turn
+        self._seq += len(times)
+        self.pending = np.concatenate([self.pending, entries])
 
     def tick(self, now):
         """Processes what is due at `now`; returns the Estimates to publish."""
-        due = []
-        for row, queue in enumerate(self.queues):
-            # Equal stamps: velocities first, then the absolute pose, so the pose of an image time is
-            # the absolute camera's (robot_localization leaves the order of equal stamps undefined).
-            ready = sorted((e for e in queue if e.time <= now), key=lambda e: (e.time, e.absolute, e.seq))
-            if ready:
-                self.queues[row] = [e for e in queue if e.time > now]
-            due.append(ready)
-        self._start_tags(due)
-        rounds = max((len(entries) for entries in due), default=0)
-        for r in range(rounds):
-            batch = [(row, entries[r]) for row, entries in enumerate(due) if len(entries) > r]
-            rows = np.array([row for row, _ in batch])
-            times = np.array([entry.time for _, entry in batch])
-            self.bank.predict(rows, times - self.filter_time[rows])
-            self.filter_time[rows] = np.maximum(self.filter_time[rows], times)
-            self.last_measurement[rows] = np.maximum(self.last_measurement[rows], times)
-            self.frozen[rows] = False
-            groups = {}
-            for row, entry in batch:
-                groups.setdefault(entry.indices, []).append((row, entry))
-            for indices, members in groups.items():
-                angles = [k for k, i in enumerate(indices) if i == YAW]
-                member_rows = np.array([row for row, _ in members])
-                z = np.array([e.z for _, e in members], np.float64)
-                R = np.array([e.R for _, e in members], np.float64)
-                if not members[0][1].absolute and VX in indices and VY in indices:
-                    z, R = self._to_body_frame(member_rows, indices, z, R, [e.half_turn for _, e in members])
-                if members[0][1].absolute:
-                    times = np.array([e.time for _, e in members])
-                    z, R = self._carried_forward(member_rows, indices, z, R, self.filter_time[member_rows] - times)
-                    keep = self._plausible(member_rows, indices, z, times)
-                    member_rows, z, R = member_rows[keep], z[keep], R[keep]
-                    if not len(member_rows):
-                        continue
-                    self.last_pose_time[member_rows] = np.maximum(self.last_pose_time[member_rows], times[keep])
-                self.bank.correct(member_rows, indices, z, R, angles)
+        if len(self.pending) and self.pending['time'].min() <= now:
+            due_now = self.pending['time'] <= now
+            due, self.pending = self.pending[due_now], self.pending[~due_now]
+            self._fuse(due)
         going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
@@ -182,6 +216,51 @@ class FusionEngine(object):
             out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.frozen[row]))
                     for row, t, x, P in zip(rows, times, states, covariances)]
         return out
+
+    def _fuse(self, due):
+        """Predicts and corrects the filters with the measurements `due` (pending records)."""
+        # Per tag in time order; equal stamps: velocities first, then the absolute pose, so the pose of
+        # an image time is the absolute camera's (robot_localization leaves that order undefined).
+        due = self._start_tags(due[np.lexsort((due['seq'], due['absolute'], due['time'], due['row']))])
+        if not len(due):
+            return
+        row = due['row']
+        first = np.ones(len(due), bool)
+        first[1:] = row[1:] != row[:-1]
+        rank = np.arange(len(due)) - np.maximum.accumulate(np.where(first, np.arange(len(due)), 0))
+        # Round r fuses every tag's r-th measurement: one vectorised step per round.
+        for r in range(int(rank.max()) + 1):
+            batch = due[rank == r]
+            rows, times = batch['row'], batch['time']
+            step = times - self.filter_time[rows]
+            moving = step > 0
+            if np.any(moving):
+                self.bank.predict(rows[moving], step[moving])
+            self.filter_time[rows] = np.maximum(self.filter_time[rows], times)
+            self.last_measurement[rows] = np.maximum(self.last_measurement[rows], times)
+            self.frozen[rows] = False
+            groups = batch['group']
+            for group in np.unique(groups):
+                members = batch if groups[0] == groups[-1] == group else batch[groups == group]
+                self._correct_group(group, members)
+
+    def _correct_group(self, group, members):
+        positions, indices = list(self._group_positions[group]), self._group_indices[group]
+        rows = members['row']
+        z = members['z'][:, positions]
+        R = members['R'][:, positions][:, :, positions]
+        if self._group_absolute[group]:
+            times = members['time']
+            z, R = self._carried_forward(rows, indices, z, R, self.filter_time[rows] - times)
+            keep = self._plausible(rows, indices, z, times)
+            if not np.all(keep):
+                rows, z, R, times = rows[keep], z[keep], R[keep], times[keep]
+            if not len(rows):
+                return
+            self.last_pose_time[rows] = np.maximum(self.last_pose_time[rows], times)
+        elif VX in indices and VY in indices:
+            z, R = self._to_body_frame(rows, indices, z, R, members['half_turn'])
+        self.bank.correct(rows, indices, z, R, [k for k, i in enumerate(indices) if i == YAW])
 
     def _to_body_frame(self, rows, indices, z, R, half_turn):
         """World-frame velocities (and their covariances) in each tag's body frame, taken half-way
@@ -235,19 +314,21 @@ class FusionEngine(object):
         return keep
 
     def _start_tags(self, due):
-        """Initialises tags at their first due absolute measurement (earlier differential ones are
-        dropped: they carry no position)."""
-        for row, entries in enumerate(due):
-            if self.initialised[row] or not entries:
+        """`due` (sorted by tag) without what comes before each new tag's first absolute pose, that
+        pose starting the tag (earlier differential measurements carry no position)."""
+        new = ~self.initialised[due['row']]
+        if not np.any(new):
+            return due
+        keep = ~new
+        full_pose = [self._group_absolute[g] and self._group_indices[g] == POSE for g in range(len(self._group_indices))]
+        for k in np.flatnonzero(new):
+            entry = due[k]
+            row = entry['row']
+            if self.initialised[row] or not (entry['absolute'] and full_pose[entry['group']]):
+                # Measurements after the starting pose are fused as usual.
+                keep[k] = bool(self.initialised[row])
                 continue
-            for k, entry in enumerate(entries):
-                if entry.absolute and entry.indices == POSE:
-                    self.bank.initialise([row], [entry.z], [entry.R])
-                    self.initialised[row] = True
-                    self.filter_time[row] = entry.time
-                    self.last_measurement[row] = entry.time
-                    self.last_pose_time[row] = entry.time
-                    due[row] = entries[k + 1:]
-                    break
-            else:
-                due[row] = []
+            self.bank.initialise([row], entry['z'][None], entry['R'][None])
+            self.initialised[row] = True
+            self.filter_time[row] = self.last_measurement[row] = self.last_pose_time[row] = entry['time']
+        return due[keep]

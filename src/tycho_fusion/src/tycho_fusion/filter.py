@@ -122,9 +122,10 @@ class FilterBank(object):
         K = PHt @ inverse(S)
         x = x + np.einsum('kij,kj->ki', K, innovation)
         x[:, YAW] = wrap(x[:, YAW])
-        IKH = np.tile(np.eye(N), (len(rows), 1, 1))
-        IKH[:, :, indices] -= K
-        P = IKH @ P @ IKH.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
+        # Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, multiplied out: P − K PHtᵀ − PHt Kᵀ + K S Kᵀ
+        # (exact for any K; the products are 8 × m, not 8 × 8).
+        KPH = K @ PHt.transpose(0, 2, 1)
+        P = P - KPH - KPH.transpose(0, 2, 1) + (K @ S) @ K.transpose(0, 2, 1)
         self.x[rows] = x
         self.P[rows] = 0.5 * (P + P.transpose(0, 2, 1))
 

@@ -1,48 +1,76 @@
-"""Reading nav_msgs/Odometry straight from its serialised bytes.
+"""Reading nav_msgs/Odometry straight from its serialised bytes, and writing the fusion's outputs.
 
 The fusion node takes up to 50 tags × 3 cameras × 15 messages a second; reading the few fields it needs
-with one struct call each is several times cheaper than building full message objects.
+from all messages of a tick at once is many times cheaper than building message objects.
 """
 import collections
 import math
 import struct
 
-OdometryPose = collections.namedtuple('OdometryPose', 'stamp frame_id x y yaw covariance problem')
-OdometryPose.__doc__ = """stamp (s), frame_id, planar pose, 3 × 3 covariance of (x, y, yaw) as nested tuples, and a
-problem text (or None) about the orientation."""
+import numpy as np
+
+OdometryBatch = collections.namedtuple('OdometryBatch', 'readable stamp frame_id x y yaw covariance problem')
+OdometryBatch.__doc__ = """Messages read at once: readable (k,) bool, stamp (k,) s, frame_id [k str], planar
+pose x, y, yaw (k,), covariance (k, 3, 3) of (x, y, yaw), and problem [k str or None]: why a message
+is unreadable (its numbers are then NaN) or what was done about its orientation."""
 
 _HEADER = struct.Struct('<3I')
 _LENGTH = struct.Struct('<I')
-_POSE = struct.Struct('<7d36d')
+_POSE_DOUBLES = 7 + 36           # pose (position, quaternion), then its covariance
+_BODY_DOUBLES = _POSE_DOUBLES + 6 + 36   # then the twist and its covariance: the message's end
+_COVARIANCE_XY_YAW = (0, 1, 5, 6, 7, 11, 30, 31, 35)   # of the 6 × 6 (x y z roll pitch yaw)
 
 
-def _string(buff, offset):
-    (length,) = _LENGTH.unpack_from(buff, offset)
-    offset += 4
-    return bytes(buff[offset:offset + length]).decode('utf-8', 'replace'), offset + length
+def _uint32_at(data, offsets):
+    """Little-endian uint32 at each of `offsets` (int64 array) in the uint8 array `data`."""
+    return data[offsets[:, None] + np.arange(4)].view('<u4')[:, 0].astype(np.int64)
 
 
-def parse_odometry(buff):
-    """OdometryPose of a serialised Odometry; ValueError if the bytes are too short."""
-    try:
-        _, secs, nsecs = _HEADER.unpack_from(buff, 0)
-        frame_id, offset = _string(buff, 12)
-        _, offset = _string(buff, offset)              # child_frame_id: ignored, as robot_localization does
-        values = _POSE.unpack_from(buff, offset)
-    except struct.error as error:
-        raise ValueError('not a nav_msgs/Odometry: %s' % error)
-    qx, qy, qz, qw = values[3:7]
-    problem = None
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if norm == 0.0:
-        qx, qy, qz, qw, problem = 0.0, 0.0, 0.0, 1.0, 'orientation quaternion is all zeros; yaw 0 used'
-    elif abs(norm - 1.0) > 0.01:
-        qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
-        problem = 'orientation quaternion not normalised (norm %.3f); normalised' % norm
-    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    c = values[7:43]     # 6 × 6 row-major; x, y, yaw are rows/columns 0, 1, 5
-    covariance = ((c[0], c[1], c[5]), (c[6], c[7], c[11]), (c[30], c[31], c[35]))
-    return OdometryPose(secs + nsecs * 1e-9, frame_id, values[0], values[1], yaw, covariance, problem)
+def parse_odometry_batch(payloads):
+    """OdometryBatch of serialised nav_msgs/Odometry messages (a list of bytes), read with a few numpy
+    calls for all of them: the fusion takes up to 2250 a second."""
+    k = len(payloads)
+    sizes = np.fromiter(map(len, payloads), np.int64, k)
+    starts = np.cumsum(sizes) - sizes
+    ends = starts + sizes
+    # Padding: an unreadable message is read at offset 0, which must index inside however short.
+    data = np.frombuffer(b''.join(payloads) + bytes(16 + 8 * _POSE_DOUBLES), np.uint8)
+    readable = sizes >= 16
+    frame_length = np.where(readable, _uint32_at(data, np.where(readable, starts + 12, 0)), 0)
+    child_at = starts + 16 + frame_length
+    readable &= child_at + 4 <= ends
+    child_length = np.where(readable, _uint32_at(data, np.where(readable, child_at, 0)), 0)
+    pose_at = child_at + 4 + child_length
+    readable &= pose_at + 8 * _BODY_DOUBLES == ends
+    pose_at = np.where(readable, pose_at, 0)
+    values = data[pose_at[:, None] + np.arange(8 * _POSE_DOUBLES)].view('<f8')
+    values = np.where(readable[:, None], values, np.nan)
+    stamp_words = data[np.where(readable, starts, 0)[:, None] + np.arange(4, 12)].view('<u4')
+    stamp = np.where(readable, stamp_words[:, 0] + stamp_words[:, 1] * 1e-9, np.nan)
+
+    q = values[:, 3:7]
+    norm = np.sqrt(np.sum(q * q, axis=1))
+    zero = readable & (norm == 0.0)
+    skewed = readable & ~zero & (np.abs(norm - 1.0) > 0.01)
+    q = np.where(zero[:, None], [0.0, 0.0, 0.0, 1.0], q / np.where(zero | ~readable, 1.0, norm)[:, None])
+    qx, qy, qz, qw = q.T
+    yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    covariance = values[:, 7:43][:, _COVARIANCE_XY_YAW].reshape(k, 3, 3)
+
+    names = {}
+    frame_id, problem = [], []
+    for index, (start, length, ok) in enumerate(zip(starts.tolist(), frame_length.tolist(), readable.tolist())):
+        raw = bytes(data[start + 16:start + 16 + length]) if ok else b''
+        name = names.get(raw)
+        if name is None:
+            name = names[raw] = raw.decode('utf-8', 'replace')
+        frame_id.append(name)
+        problem.append(None if ok else 'not a nav_msgs/Odometry (%d bytes)' % sizes[index])
+    for index in np.flatnonzero(zero):
+        problem[index] = 'orientation quaternion is all zeros; yaw 0 used'
+    for index in np.flatnonzero(skewed):
+        problem[index] = 'orientation quaternion not normalised (norm %.3f); normalised' % norm[index]
+    return OdometryBatch(readable, stamp, frame_id, values[:, 0], values[:, 1], yaw, covariance, problem)
 
 
 _PACKED = {}
@@ -79,17 +107,7 @@ def transforms_bytes(transforms):
     return b''.join(parts)
 
 
-def preserialized(message_class):
-    """A subclass of `message_class` whose instances publish given bytes as they are (rospy calls
-    serialize(); it must not touch a header)."""
-    class PreSerialized(message_class):
-        __slots__ = ('data_bytes',)
-        _has_header = False
-
-        def __init__(self, data_bytes):
-            self.data_bytes = data_bytes
-
-        def serialize(self, buff):
-            buff.write(self.data_bytes)
-    PreSerialized.__name__ = 'PreSerialized' + message_class.__name__
-    return PreSerialized
+def split_stamps(stamps):
+    """[(secs, nsecs)] of times in seconds, rounded to the nanosecond."""
+    nanoseconds = np.rint(np.asarray(stamps, np.float64) * 1e9).astype(np.int64)
+    return list(zip((nanoseconds // 1000000000).tolist(), (nanoseconds % 1000000000).tolist()))

@@ -278,3 +278,37 @@ def test_wire_format_round_trips_through_genpy():
         assert (decoded.twist.twist.linear.x, decoded.twist.twist.angular.z) == (s[VX], s[VYAW])
     tf = TFMessage().deserialize(transforms_bytes([(1, 2, 'odom', 'base_link_0', 0.5, 0.25, -1.0)]))
     assert tf.transforms[0].child_frame_id == 'base_link_0' and tf.transforms[0].transform.translation.y == 0.25
+
+
+def test_tags_are_independent_whatever_their_cameras_send_together():
+    """Tags fused in one engine (one batch a tick, mixed cameras in each round) give what each gives
+    alone: here camera 0 drops images of tag 2, camera 2 those of tag 3, and messages come batched."""
+    config = fusion_config(UKF_TYCHO)
+    together = FusionEngine(config, [1, 2, 3])
+    alone = {tag: FusionEngine(config, [tag]) for tag in (1, 2, 3)}
+    rng = np.random.default_rng(4)
+
+    def pose(tag, t):
+        return (0.1 * tag + 0.12 * math.cos(t + tag), 0.12 * math.sin(t + tag), t + tag + math.pi / 2)
+    for frame in range(60):
+        stamp = 1.0 + frame / 15.0
+        batch = []
+        for tag in (1, 2, 3):
+            for sensor in (CAM0, CAM1, CAM2):
+                if (tag, sensor) == (2, CAM0) and frame % 3 == 1 or (tag, sensor) == (3, CAM2) and frame % 4 == 2:
+                    continue
+                x, y, yaw = np.add(pose(tag, stamp), rng.normal(0, 1e-4, 3))
+                batch.append((sensor, tag, stamp, x, y, yaw))
+        rng.shuffle(batch)
+        together.add_batch(*zip(*[b[:3] for b in batch]), ['odom'] * len(batch), *zip(*[b[3:] for b in batch]),
+                           [cov(1e-6)] * len(batch))
+        for sensor, tag, stamp_, x, y, yaw in batch:
+            alone[tag].add(sensor, tag, stamp_, 'odom', x, y, yaw, cov(1e-6))
+        for now in (stamp + 0.02, stamp + 0.02 + TICK):
+            merged = {e.tag_id: e for e in together.tick(now)}
+            for tag, eng in alone.items():
+                single = eng.tick(now)
+                assert [e.stamp for e in single] == ([merged[tag].stamp] if tag in merged else [])
+                if single:
+                    assert np.allclose(single[0].state, merged[tag].state, atol=1e-12)
+                    assert np.allclose(single[0].covariance, merged[tag].covariance, atol=1e-15)

@@ -45,14 +45,14 @@ def test_square_fit_yaw_agrees_on_a_perfect_square_and_halves_the_noise():
     assert np.std(errors['square_fit']) < 0.65 * np.std(errors['top_edge'])
 
 
-def test_unknown_ids_and_duplicates_are_reported():
+def test_unknown_ids_and_duplicates_are_reported_and_dropped():
     data = [1, 2] + [7, 810, 590, 830, 591, 830, 611, 809, 610] + [60, 0, 0, 1, 0, 1, 1, 0, 1] + \
-           [7, 10, 10, 20, 10, 20, 20, 10, 20]
+           [7, 10, 10, 20, 10, 20, 20, 10, 20] + [9, 10, 10, 20, 10, 20, 20, 10, 20]
     poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50)
-    assert [p.tag_id for p in poses] == [7]
-    assert poses[0].x == pytest.approx(tag_poses([7], np.array([[[10, 10], [20, 10], [20, 20], [10, 20]]]), EXAMPLE)[0].x)
+    assert [p.tag_id for p in poses] == [9]
+    assert poses[0].x == pytest.approx(tag_poses([9], np.array([[[10, 10], [20, 10], [20, 20], [10, 20]]]), EXAMPLE)[0].x)
     assert any('60' in p and 'outside' in p for p in problems)
-    assert any('twice' in p for p in problems)
+    assert any('tag ID 7 detected 2 times' in p for p in problems)
 
 
 def test_calibration_values_are_checked():

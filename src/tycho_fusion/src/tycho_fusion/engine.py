@@ -39,6 +39,11 @@ from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterB
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
+# Rejection of impossible measurements (a misread tag ID puts a tag on another robot). Loose enough for
+# the spec's test vectors (a 3 cm step, 0.5 m/s); a lab with slower robots may tighten them.
+JUMP_DISTANCE = 0.05       # m
+MAX_SPEED = 0.5            # m/s (an e-puck's top speed is 0.13)
+MAX_TURN_RATE = 10.0       # rad/s
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
 
 
@@ -52,7 +57,8 @@ _PENDING = np.dtype([('time', 'f8'), ('seq', 'i8'), ('row', 'i8'), ('group', 'i8
 class FusionEngine(object):
     """All tags of one fusion: add() measurements as they arrive, tick() at the output frequency."""
 
-    def __init__(self, config, tag_ids, stale_timeout=1.0, jump_distance=0.05, max_speed=0.5, max_turn_rate=10.0):
+    def __init__(self, config, tag_ids, stale_timeout=1.0, jump_distance=JUMP_DISTANCE, max_speed=MAX_SPEED,
+                 max_turn_rate=MAX_TURN_RATE):
         self.config = config
         self.tag_ids = list(tag_ids)
         self.row = {tag: i for i, tag in enumerate(self.tag_ids)}
@@ -241,8 +247,8 @@ class FusionEngine(object):
             self.frozen[rows] = False
             groups = batch['group']
             for group in np.unique(groups):
-                members = batch if groups[0] == groups[-1] == group else batch[groups == group]
-                self._correct_group(group, members)
+                same = groups == group
+                self._correct_group(group, batch if same.all() else batch[same])
 
     def _correct_group(self, group, members):
         positions, indices = list(self._group_positions[group]), self._group_indices[group]

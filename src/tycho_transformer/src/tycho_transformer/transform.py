@@ -57,19 +57,24 @@ def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
 
 
 def frame_poses(frame, calibration, dictionary_size, yaw_estimate='top_edge'):
-    """(poses, problems) of a decoded positions frame: one pose per tag ID (a duplicated ID keeps its
-    last detection, as the original did); problems: texts about IDs outside the dictionary and
-    duplicates."""
+    """(poses, problems) of a decoded positions frame: one pose per tag ID seen once; problems: texts
+    about IDs outside the dictionary and duplicates. An ID detected twice in one frame is dropped:
+    at least one of the two is another tag misread, and nothing tells which (the original kept the
+    last, which could put a robot on its neighbour)."""
     problems = []
-    last = {}
+    where = collections.OrderedDict()
     for index, tag_id in enumerate(frame.ids.tolist()):
         if not 0 <= tag_id < dictionary_size:
             problems.append('tag ID %d is outside the dictionary (0 … %d); dropped' % (tag_id, dictionary_size - 1))
             continue
-        if tag_id in last:
-            problems.append('tag ID %d detected twice in one frame; kept the last' % tag_id)
-        last[tag_id] = index
-    keep = sorted(last.values())
+        where.setdefault(tag_id, []).append(index)
+    keep = []
+    for tag_id, indices in where.items():
+        if len(indices) > 1:
+            problems.append('tag ID %d detected %d times in one frame (a misread tag?); dropped'
+                            % (tag_id, len(indices)))
+        else:
+            keep += indices
     return tag_poses(frame.ids[keep], frame.corners[keep], calibration, yaw_estimate), problems
 
 

@@ -58,14 +58,17 @@ class _Connection(object):
 
 class RawSubscriber(object):
     """Subscribes to {topic: key} of one message type; drain() calls handle(key, payload bytes) for
-    every message received since. Publishers are looked up through the master every `rediscover` s."""
+    every message received since. Publishers are looked up through the master every `rediscover` s
+    while a topic has none connected, every `rediscover_connected` s once all have, and at once when a
+    connection is lost (a restarted publisher comes back under a new address)."""
 
     def __init__(self, caller_id, caller_api, master_uri, topics, type_name, md5sum, handle, log_warning,
-                 rediscover=3.0):
+                 rediscover=1.0, rediscover_connected=10.0):
         self.caller_id, self.caller_api = caller_id, caller_api
         self.master = xmlrpc.client.ServerProxy(master_uri)
         self.topics, self.type_name, self.md5sum = dict(topics), type_name, md5sum
-        self.handle, self.log_warning, self.rediscover = handle, log_warning, rediscover
+        self.handle, self.log_warning = handle, log_warning
+        self.rediscover, self.rediscover_connected = rediscover, rediscover_connected
         self.connections = {}            # (topic, publisher uri) → _Connection
         self.by_socket = {}
         self.poller = select.epoll()
@@ -121,6 +124,7 @@ class RawSubscriber(object):
         self.poller.register(sock.fileno(), select.EPOLLIN)
 
     def _close(self, connection):
+        self._next_discovery = 0.0
         self.connections.pop(connection.name, None)
         self.by_socket.pop(connection.sock.fileno(), None)
         try:
@@ -187,7 +191,9 @@ class RawSubscriber(object):
         now = time.monotonic()
         if now >= self._next_discovery:
             self._discover()
-            self._next_discovery = now + self.rediscover
+            connected = {topic for topic, _ in self.connections}
+            everything = len(connected) == len(self.topics)
+            self._next_discovery = now + (self.rediscover_connected if everything else self.rediscover)
         for fileno, _ in self.poller.poll(0):
             connection = self.by_socket.get(fileno)
             if connection is not None:

@@ -133,7 +133,12 @@ class FusionEngine(object):
                 problems.append(text(k))
             return ~mask
 
-        topic = [self.config.sensors[s].topic for s in sensors]
+        sensor_topics = [sensor.topic for sensor in self.config.sensors]
+
+        class Topics(object):   # only looked up for a problem
+            def __getitem__(self, k):
+                return sensor_topics[sensors[k]]
+        topic = Topics()
         ok = drop(~(stamps > 0), lambda k: '%s: stamp 0 (unset); ignored' % topic[k])
         last = self._last_stamp[sensors, rows]
         ok &= drop(ok & (stamps < last), lambda k: '%s tag %d: stamp %.3f older than the previous %.3f; '

@@ -108,7 +108,14 @@ def end_to_end_latency(robots, seconds, env, home, speed):
             subscriber.unregister()
     finally:
         launches.stop_all()
-    latencies = [(t - stamp.to_sec()) * 1e3 for stamp, t in received.items() if stamp in image_stamps]
+    # Fused stamps pass through float seconds (as in robot_localization): equal to an image's to
+    # within a microsecond, not always to the nanosecond.
+    images = np.array(sorted(s.to_sec() for s in image_stamps))
+    stamps = np.array([s.to_sec() for s in received])
+    arrived = np.array(list(received.values()))
+    nearest = images[np.clip(np.searchsorted(images, stamps), 1, len(images) - 1) - np.array([1, 0])[:, None]]
+    on_image = np.min(np.abs(nearest - stamps), axis=0) < 2e-6
+    latencies = (arrived[on_image] - stamps[on_image]) * 1e3
     return np.percentile(latencies, 50), np.percentile(latencies, 95)
 
 

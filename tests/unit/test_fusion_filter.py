@@ -258,6 +258,8 @@ def test_wire_format_round_trips_through_genpy():
     assert batch.yaw[3] == pytest.approx(2 * math.atan2(math.sin(0.25), 2 * math.cos(0.25)))
     assert parse_odometry_batch([]).stamp.shape == (0,)
     assert split_stamps([12.000000345, 1797000000.9999999999]) == [(12, 345), (1797000001, 0)]
+    ((secs, nsecs),) = split_stamps([1797000000 + 123456789e-9])   # as close as a float of epoch seconds allows
+    assert secs == 1797000000 and abs(nsecs - 123456789) < 250
 
     rng = np.random.default_rng(5)
     states = rng.normal(size=(2, 8))

@@ -108,6 +108,9 @@ def transforms_bytes(transforms):
 
 
 def split_stamps(stamps):
-    """[(secs, nsecs)] of times in seconds, rounded to the nanosecond."""
-    nanoseconds = np.rint(np.asarray(stamps, np.float64) * 1e9).astype(np.int64)
-    return list(zip((nanoseconds // 1000000000).tolist(), (nanoseconds % 1000000000).tolist()))
+    """[(secs, nsecs)] of times in seconds, to the nanosecond nearest to each float."""
+    stamps = np.asarray(stamps, np.float64)
+    secs = np.floor(stamps)
+    nsecs = np.rint((stamps - secs) * 1e9).astype(np.int64)   # the difference is exact: no precision lost
+    carry = nsecs >= 1000000000
+    return list(zip((secs.astype(np.int64) + carry).tolist(), np.where(carry, nsecs - 1000000000, nsecs).tolist()))

@@ -80,6 +80,7 @@ class FusionEngine(object):
         self._row_of = np.full(max(self.tag_ids, default=0) + 1, -1, np.int64)
         self._row_of[self.tag_ids] = np.arange(n)
         self._differential = np.array([sensor.differential for sensor in sensors])
+        self._topics = np.array([sensor.topic for sensor in sensors], object)
         # Sensors with the same kind and fused positions are corrected together.
         kinds = {}
         self._group = np.array([kinds.setdefault((sensor.differential, sensor.pose_positions), len(kinds))
@@ -133,12 +134,7 @@ class FusionEngine(object):
                 problems.append(text(k))
             return ~mask
 
-        sensor_topics = [sensor.topic for sensor in self.config.sensors]
-
-        class Topics(object):   # only looked up for a problem
-            def __getitem__(self, k):
-                return sensor_topics[sensors[k]]
-        topic = Topics()
+        topic = self._topics[sensors]
         ok = drop(~(stamps > 0), lambda k: '%s: stamp 0 (unset); ignored' % topic[k])
         last = self._last_stamp[sensors, rows]
         ok &= drop(ok & (stamps < last), lambda k: '%s tag %d: stamp %.3f older than the previous %.3f; '
@@ -281,7 +277,8 @@ class FusionEngine(object):
         c, s = np.cos(yaw), np.sin(yaw)
         z = z.copy()
         z[:, a], z[:, b] = c * z[:, a] + s * z[:, b], -s * z[:, a] + c * z[:, b]
-        turn = np.tile(np.eye(len(indices)), (len(rows), 1, 1))
+        turn = np.empty((len(rows), len(indices), len(indices)))
+        turn[:] = np.eye(len(indices))
         turn[:, a, a], turn[:, a, b], turn[:, b, a], turn[:, b, b] = c, s, -s, c
         return z, turn @ R @ turn.transpose(0, 2, 1)
 

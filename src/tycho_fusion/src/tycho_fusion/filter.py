@@ -28,6 +28,7 @@ VELOCITY = (VX, VY, VYAW)
 FULL_INDEX = (0, 1, 5, 6, 7, 11, 12, 13)
 VARIANCE_FLOOR = 1e-9        # robot_localization's floor on measurement variances
 LARGE_STEP = 1e5             # s; robot_localization replaces such a step (bag replay) by 0.01 s
+_IDENTITY = np.eye(N)
 
 
 def inverse(S):
@@ -95,7 +96,8 @@ class FilterBank(object):
         new[:, YAW] = wrap(x[:, YAW] + x[:, VYAW] * dt)
         new[:, VX] += ax * dt
         new[:, VY] += ay * dt
-        F = np.tile(np.eye(N), (len(rows), 1, 1))
+        F = np.empty((len(rows), N, N))
+        F[:] = _IDENTITY
         F[:, X, YAW] = (-s * vx - c * vy) * dt + (-s * ax - c * ay) * half
         F[:, X, VX], F[:, X, VY], F[:, X, AX], F[:, X, AY] = c * dt, -s * dt, c * half, -s * half
         F[:, Y, YAW] = (c * vx - s * vy) * dt + (c * ax - s * ay) * half

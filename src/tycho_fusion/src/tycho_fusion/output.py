@@ -22,7 +22,8 @@ _TWIST_MAP = _flat_indices(VELOCITY)
 
 def _flat_block(mapping, P):
     """The 6 × 6 covariances (k, 36) of a stack of 8 × 8 covariances (k, 8, 8)."""
-    out = np.tile(_BASE, (len(P), 1))
+    out = np.empty((len(P), 36))
+    out[:] = _BASE
     out[:, mapping[0]] = P.reshape(len(P), -1)[:, mapping[1]]
     return out
 

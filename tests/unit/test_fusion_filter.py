@@ -244,9 +244,13 @@ def test_wire_format_round_trips_through_genpy():
     other.pose.pose.orientation.w *= 2.0
     second = io.BytesIO()
     other.serialize(second)
-    payloads = [buff.getvalue(), buff.getvalue()[:40], b'', second.getvalue(), buff.getvalue()[:-8]]
+    third = io.BytesIO()
+    planar_odometry(rospy.Time(14, 0), 'odox', 'base_link_1', 0.0, 0.0, 0.0, covariance).serialize(third)
+    payloads = [buff.getvalue(), buff.getvalue()[:40], b'', second.getvalue(), buff.getvalue()[:-8],
+                third.getvalue(), buff.getvalue()]
     batch = parse_odometry_batch(payloads)
-    assert batch.readable.tolist() == [True, False, False, True, False]
+    assert batch.readable.tolist() == [True, False, False, True, False, True, True]
+    assert batch.frame_id == ['odom', '', '', 'map', '', 'odox', 'odom']
     assert batch.stamp[0] == pytest.approx(12.000000345) and batch.frame_id[0] == 'odom'
     assert (batch.x[0], batch.y[0], batch.yaw[0]) == pytest.approx((1.5, -0.25, 2.5))
     assert np.allclose(batch.covariance[0], [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])

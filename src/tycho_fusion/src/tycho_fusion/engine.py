@@ -75,6 +75,7 @@ class FusionEngine(object):
         self.last_output = np.full(n, -np.inf)
         self.last_measurement = np.full(n, -np.inf)
         self.pending = np.zeros(0, _PENDING)
+        self._queued = []         # record arrays added since the last tick, joined to `pending` there
         self._seq = 0
         sensors = config.sensors
         self._row_of = np.full(max(self.tag_ids, default=0) + 1, -1, np.int64)
@@ -190,10 +191,13 @@ class FusionEngine(object):
         entries['seq'] = self._seq + np.arange(len(times))
         entries['z'], entries['R'], entries['half_turn'] = z, R, half_turn
         self._seq += len(times)
-        self.pending = np.concatenate([self.pending, entries])
+        self._queued.append(entries)
 
     def tick(self, now):
         """Processes what is due at `now`; returns the Estimates to publish."""
+        if self._queued:
+            self.pending = np.concatenate([self.pending] + self._queued)
+            self._queued = []
         if len(self.pending) and self.pending['time'].min() <= now:
             due_now = self.pending['time'] <= now
             due, self.pending = self.pending[due_now], self.pending[~due_now]

@@ -26,6 +26,28 @@ def _uint32_at(data, offsets):
     return data[offsets[:, None] + np.arange(4)].view('<u4')[:, 0].astype(np.int64)
 
 
+def _frame_names(data, starts, lengths, readable):
+    """The frame_id of each message ('' if unreadable). Nearly all carry the same name: those equal to
+    the first readable one are found with one comparison, the others decoded one by one."""
+    names = [''] * len(starts)
+    readable = np.flatnonzero(readable)
+    if not len(readable):
+        return names
+    first = readable[0]
+    length = int(lengths[first])
+    common = bytes(data[starts[first] + 16:starts[first] + 16 + length])
+    same = lengths[readable] == length
+    if length:
+        same &= (data[(starts[readable] + 16)[:, None] + np.arange(length)] == np.frombuffer(common, np.uint8)).all(axis=1)
+    name = common.decode('utf-8', 'replace')
+    for index in readable[same].tolist():
+        names[index] = name
+    for index in readable[~same].tolist():
+        start = int(starts[index])
+        names[index] = bytes(data[start + 16:start + 16 + int(lengths[index])]).decode('utf-8', 'replace')
+    return names
+
+
 def parse_odometry_batch(payloads):
     """OdometryBatch of serialised nav_msgs/Odometry messages (a list of bytes), read with a few numpy
     calls for all of them: the fusion takes up to 2250 a second."""
@@ -57,15 +79,10 @@ def parse_odometry_batch(payloads):
     yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     covariance = values[:, 7:43][:, _COVARIANCE_XY_YAW].reshape(k, 3, 3)
 
-    names = {}
-    frame_id, problem = [], []
-    for index, (start, length, ok) in enumerate(zip(starts.tolist(), frame_length.tolist(), readable.tolist())):
-        raw = bytes(data[start + 16:start + 16 + length]) if ok else b''
-        name = names.get(raw)
-        if name is None:
-            name = names[raw] = raw.decode('utf-8', 'replace')
-        frame_id.append(name)
-        problem.append(None if ok else 'not a nav_msgs/Odometry (%d bytes)' % sizes[index])
+    frame_id = _frame_names(data, starts, frame_length, readable)
+    problem = [None] * k
+    for index in np.flatnonzero(~readable):
+        problem[index] = 'not a nav_msgs/Odometry (%d bytes)' % sizes[index]
     for index in np.flatnonzero(zero):
         problem[index] = 'orientation quaternion is all zeros; yaw 0 used'
     for index in np.flatnonzero(skewed):

@@ -122,7 +122,7 @@ def end_to_end_latency(robots, seconds, env, home, speed):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--tags', type=int, nargs='+', default=[20, 50])
-    parser.add_argument('--seconds', type=float, default=20.0)
+    parser.add_argument('--seconds', type=float, default=40.0, help='per measurement (shorter runs vary more)')
     parser.add_argument('--feed', type=int, help=argparse.SUPPRESS)
     parser.add_argument('--no-latency', action='store_true', help='skip the end-to-end latency runs')
     args = parser.parse_args()

@@ -61,3 +61,12 @@ def test_simulated_arena_corners_closer_than_opencvs():
     assert len(after) > 60
     assert np.median(after) < 0.6 * np.median(before)
     assert np.percentile(after, 95) < 0.5
+
+
+def test_markers_of_different_sizes_in_one_image():
+    small, small_truth = rotated_marker(20, side=18.0, centre=(30.2, 30.6))
+    large, large_truth = rotated_marker(-35, side=56.0, centre=(80.4, 55.1))
+    grey = np.minimum(small, large)
+    start = np.stack([small_truth, large_truth]) + 0.3
+    refined = corners_from_edges(grey, start)
+    assert np.abs(refined - np.stack([small_truth, large_truth])).max() < 0.08

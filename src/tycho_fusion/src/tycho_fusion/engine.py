@@ -47,6 +47,14 @@ MAX_TURN_RATE = 10.0       # rad/s
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
 
 
+def _rank_in_runs(sorted_keys):
+    """Position of each element within its run of equal keys (0 for the first of a run)."""
+    index = np.arange(len(sorted_keys))
+    first = np.ones(len(sorted_keys), bool)
+    first[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    return index - np.maximum.accumulate(np.where(first, index, 0))
+
+
 #: Measurements waiting for their tick, one record each: time, seq (arrival order), row (tag), group
 #: (sensors fused alike), absolute, z and R over the sensor's (x, y, yaw) or (vx, vy, vyaw), and
 #: half_turn (differential only). One structured array: selecting from it is one numpy call.
@@ -61,7 +69,6 @@ class FusionEngine(object):
                  max_turn_rate=MAX_TURN_RATE):
         self.config = config
         self.tag_ids = list(tag_ids)
-        self.row = {tag: i for i, tag in enumerate(self.tag_ids)}
         n = len(self.tag_ids)
         self.bank = FilterBank(n, config.process_noise, config.initial_covariance)
         self.stale_timeout = stale_timeout
@@ -114,11 +121,8 @@ class FusionEngine(object):
         # A topic's messages in one batch are taken in turn: each is checked against the one before.
         keys = sensors * len(self.tag_ids) + rows
         order = np.argsort(keys, kind='stable')
-        first = np.ones(len(keys), bool)
-        first[1:] = keys[order][1:] != keys[order][:-1]
-        run_start = np.maximum.accumulate(np.where(first, np.arange(len(keys)), 0))
         turn = np.empty(len(keys), np.int64)
-        turn[order] = np.arange(len(keys)) - run_start
+        turn[order] = _rank_in_runs(keys[order])
         problems = []
         for k in range(int(turn.max()) + 1 if len(keys) else 0):
             chosen = np.flatnonzero(turn == k)
@@ -235,10 +239,7 @@ class FusionEngine(object):
         due = self._start_tags(due[np.lexsort((due['seq'], due['absolute'], due['time'], due['row']))])
         if not len(due):
             return
-        row = due['row']
-        first = np.ones(len(due), bool)
-        first[1:] = row[1:] != row[:-1]
-        rank = np.arange(len(due)) - np.maximum.accumulate(np.where(first, np.arange(len(due)), 0))
+        rank = _rank_in_runs(due['row'])
         # Round r fuses every tag's r-th measurement: one vectorised step per round.
         for r in range(int(rank.max()) + 1):
             batch = due[rank == r]

@@ -17,12 +17,11 @@ REACH_OF_SIDE = 0.09     # half-length of a profile, as a fraction of the marker
 MIN_REACH = 1.0          # px
 
 
-def _edge_lines(grey, corners):
-    """(points, directions) (n, 4, 2) of the lines fitted to the edges corner k → corner k + 1, and
-    (n, 4) whether each edge had a usable transition."""
+def _edge_lines(grey, corners, length):
+    """(points, directions) (n, 4, 2) of the lines fitted to the edges corner k → corner k + 1 (of
+    `length` (n, 4) px), and (n, 4) whether each edge had a usable transition."""
     start, end = corners, np.roll(corners, -1, axis=1)
     along = end - start
-    length = np.maximum(np.hypot(along[..., 0], along[..., 1]), 1e-9)
     unit = along / length[..., None]
     normal = np.stack([unit[..., 1], -unit[..., 0]], axis=-1)
     outward = np.sign(np.einsum('nkj,nkj->nk', normal, (start + end) / 2 - corners.mean(axis=1)[:, None]))
@@ -70,9 +69,10 @@ def corners_from_edges(grey, corners):
     initial = np.asarray(corners, np.float64).reshape(-1, 4, 2)
     if len(initial) == 0:
         return initial
-    side = np.hypot(*(np.roll(initial, -1, axis=1) - initial).transpose(2, 0, 1)).mean(axis=1)
-    limit = np.maximum(MIN_REACH, REACH_OF_SIDE * side)[:, None]
-    points, directions, usable = _edge_lines(grey, initial)
+    edge = np.roll(initial, -1, axis=1) - initial
+    length = np.maximum(np.hypot(edge[..., 0], edge[..., 1]), 1e-9)
+    limit = np.maximum(MIN_REACH, REACH_OF_SIDE * length.mean(axis=1))[:, None]
+    points, directions, usable = _edge_lines(grey, initial, length)
     p1, d1 = np.roll(points, 1, axis=1), np.roll(directions, 1, axis=1)   # edge k − 1 → k
     cross = d1[..., 0] * directions[..., 1] - d1[..., 1] * directions[..., 0]
     gap = points - p1

@@ -1,4 +1,5 @@
-"""tycho_common: the supervisor's bookkeeping and the newest-message slot."""
+"""tycho_common: the supervisor's bookkeeping, the newest-message worker, parameters, files, logs."""
+import pytest
 from tycho_common.supervisor import DONE, EXITED, CalibrationWatch
 
 
@@ -53,13 +54,54 @@ def test_files_are_replaced_atomically(tmp_path):
     assert path.read_text() == 'a: 2\n' and os.listdir(str(tmp_path / 'sub')) == ['calibration.yaml']
 
 
-def test_problem_log_limits_each_kind_of_problem_separately():
+def test_problem_log_limits_each_kind_and_the_whole_node_whatever_the_text():
     from tycho_common.logs import ProblemLog
     lines, now = [], [0.0]
-    log = ProblemLog(lines.append, period=10.0, clock=lambda: now[0])
-    log.report('positions has 1 entries')
-    log.report('positions has 3 entries')          # same kind: held back
-    log.report('layout is not Tycho\'s')           # another kind: reported
+    log = ProblemLog(lines.append, period=10.0, budget=3, clock=lambda: now[0])
+    log.report('bad length', 'positions has 1 entries')
+    log.report('bad length', 'positions has 3 entries')          # same kind: held back
+    log.report('bad layout', 'layout is not Tycho\'s')           # another kind: reported
+    for k in range(1000):                                         # texts that differ do not open kinds
+        log.report('bad layout', 'layout %r is not Tycho\'s' % ('label%x' % k))
+    log.report('wrong frame', 'frame x')
+    log.report('unknown tag', 'tag 3')                            # over the node's budget of 3
+    assert lines == ['positions has 1 entries', 'layout is not Tycho\'s', 'frame x']
     now[0] = 10.0
-    log.report('positions has 12 entries')         # the period is over
-    assert lines == ['positions has 1 entries', 'layout is not Tycho\'s', 'positions has 12 entries']
+    log.report('bad length', 'positions has 12 entries')         # the period is over
+    assert lines[3:] == ['1002 more problem reports held back in the last 10 s (at most 3 lines per 10 s)',
+                         'positions has 12 entries']
+
+
+def test_guarded_calls_and_the_newest_message_worker_survive_any_exception():
+    import threading
+    import time
+    from tycho_common.latest import LatestSlot, serve_latest
+    from tycho_common.logs import ProblemLog, guarded
+    lines = []
+    problems = ProblemLog(lines.append, period=0.0)
+
+    @guarded(problems, 'node: callback')
+    def callback(value):
+        return 10 // value
+    assert callback(2) == 5 and callback(0) is None
+    assert lines[0].startswith('node: callback: unexpected error, input skipped (ZeroDivisionError: ')
+    handled, done = [], threading.Event()
+
+    def handle(item):
+        if item == 'bad':
+            raise ValueError('width 0')
+        handled.append(item)
+        done.set()
+    slot = LatestSlot()
+    serve_latest(slot, handle, lambda: False, problems, 'node: image')
+    slot.put('bad')
+    time.sleep(0.2)
+    slot.put('good')
+    assert done.wait(5.0) and handled == ['good']
+    assert any('ValueError: width 0' in line for line in lines)
+
+
+def test_cpu_share_pause():
+    from tycho_common.latest import cpu_share_pause
+    assert cpu_share_pause(0.35, 0.8) == pytest.approx(0.0875)   # 0.35 s of work in 0.4375 s: 80 %
+    assert cpu_share_pause(0.35, 1.0) == 0.0

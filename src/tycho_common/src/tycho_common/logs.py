@@ -1,25 +1,66 @@
-"""Rate-limited problem reports: one log line per kind of problem and period.
+"""Rate-limited problem reports, and guards that keep a node's callbacks and threads alive.
 
-rospy's *_throttle limits a call site, so a second, different problem in the same place (a bad layout
-after a bad length, tag 7 after tag 3) would go unreported for the whole period. Here a problem's kind
-is its text with the numbers taken out: each kind gets its line, a repeated one is not repeated.
+A node reports each problem under a *kind*: a fixed name chosen by the code ('bad layout',
+'unknown tag'), never derived from the input, so that no message text — random labels, frame ids,
+numbers — can open a new kind. Each kind gets at most one line per period, and the whole node at most
+`budget` lines per period whatever the kinds; what was held back is counted and said in one line at
+the start of the next period.
+
+rospy's *_throttle limits a call site instead, so a second, different problem in the same place would
+go unreported for the whole period; and rospy prints a full traceback for every exception that
+escapes a subscriber callback (about 100 lines each), and lets one end a Timer's thread for good.
 """
-import re
+import functools
 import time
-
-_NUMBER = re.compile(r'\d+(\.\d+)?')
+import traceback
 
 
 class ProblemLog(object):
-    """report(text): passes `text` to `log` unless a text of the same kind was passed less than
-    `period` seconds ago."""
+    """report(kind, text): passes `text` to `log` unless a problem of the same kind was passed less
+    than `period` seconds ago, or `budget` lines were already passed in this period."""
 
-    def __init__(self, log, period=10.0, clock=time.monotonic):
-        self.log, self.period, self.clock = log, period, clock
+    def __init__(self, log, period=10.0, budget=20, clock=time.monotonic):
+        self.log, self.period, self.budget, self.clock = log, period, budget, clock
         self.last = {}
+        self._period_start = -float('inf')
+        self._lines = 0
+        self._held = 0
 
-    def report(self, text):
-        kind, now = _NUMBER.sub('#', text), self.clock()
-        if now - self.last.get(kind, -float('inf')) >= self.period:
-            self.last[kind] = now
-            self.log(text)
+    def report(self, kind, text):
+        now = self.clock()
+        if now - self._period_start >= self.period:
+            if self._held:
+                self.log('%d more problem reports held back in the last %g s (at most %d lines per %g s)'
+                         % (self._held, self.period, self.budget, self.period))
+            self._period_start, self._lines, self._held = now, 0, 0
+        if now - self.last.get(kind, -float('inf')) < self.period or self._lines >= self.budget:
+            self._held += 1
+            return False
+        self.last[kind] = now
+        self._lines += 1
+        self.log(text)
+        return True
+
+
+def unexpected(error):
+    """One line about an unexpected exception: its type, text and where it was raised."""
+    frames = traceback.extract_tb(error.__traceback__)
+    where = ' at %s:%d' % (frames[-1].filename.rsplit('/', 1)[-1], frames[-1].lineno) if frames else ''
+    return '%s: %s%s' % (type(error).__name__, str(error).replace('\n', ' ')[:300], where)
+
+
+def guarded(problems, what):
+    """Decorator: an exception raised by the function (a subscriber callback, a timer, a worker's
+    handler) becomes one rate-limited line '<what>: unexpected error …' and the call returns None;
+    the node goes on with the next input."""
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            try:
+                return function(*args, **kwargs)
+            except Exception as error:
+                problems.report('unexpected error in ' + what, '%s: unexpected error, input skipped (%s)'
+                                % (what, unexpected(error)))
+                return None
+        return wrapper
+    return decorate

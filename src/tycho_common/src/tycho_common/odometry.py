@@ -1,9 +1,10 @@
-"""nav_msgs/Odometry messages of planar poses: the one builder used by the transformer, the fusion
-and the simulator's ground truth, and the matching reader."""
+"""Messages of planar poses: the one builder of nav_msgs/Odometry used by the transformer, the fusion
+and the simulator's ground truth, the matching reader, and the builder of tycho_msgs/TagPoses."""
 import math
 
 from geometry_msgs.msg import Quaternion
 from nav_msgs.msg import Odometry
+from tycho_msgs.msg import TagPose, TagPoses
 
 
 def yaw_quaternion(yaw):
@@ -38,3 +39,14 @@ def yaw_of(quaternion):
     """Heading (rad, in (−π, π]) of a geometry_msgs/Quaternion (ZYX Euler yaw)."""
     q = quaternion
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def tag_poses_message(stamp, frame_id, poses, covariance):
+    """tycho_msgs/TagPoses of one camera frame: `poses` [(tag id, x, y, yaw)] in `frame_id`, each with
+    `covariance` (9 numbers: row-major 3 × 3 of x, y, yaw)."""
+    msg = TagPoses()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.tags = [TagPose(int(tag_id), float(x), float(y), float(yaw), list(covariance))
+                for tag_id, x, y, yaw in poses]
+    return msg

@@ -1,0 +1,101 @@
+"""Validation of the inputs the Tycho nodes share: images, stamps, covariances. One place per kind;
+each check returns None for a good input or a Problem (a fixed kind for rate limiting, and one line
+saying what is wrong and what to do). Positions arrays are checked next to their codec
+(tycho_tracker.positions), tag poses where the fusion reads them (tycho_fusion.intake).
+"""
+import collections
+
+import numpy as np
+
+from tycho_common.params import Param, non_negative
+
+Problem = collections.namedtuple('Problem', 'kind text')
+
+#: Bytes per pixel of the encodings the image consumers accept (cv_bridge converts all of them).
+IMAGE_ENCODINGS = {
+    'mono8': 1, 'mono16': 2, 'bgr8': 3, 'rgb8': 3, 'bgra8': 4, 'rgba8': 4, '8UC1': 1, '8UC3': 3,
+    'bayer_rggb8': 1, 'bayer_bggr8': 1, 'bayer_gbrg8': 1, 'bayer_grbg8': 1,
+    'bayer_rggb16': 2, 'bayer_bggr16': 2, 'bayer_gbrg16': 2, 'bayer_grbg16': 2,
+}
+MAX_IMAGE_SIDE = 16384   # px; far above any camera here (1620 × 1220), far below what exhausts memory
+
+
+def image_problem(msg, what):
+    """Problem of the sensor_msgs/Image `msg` (`what` names the receiver in the text) whose encoding,
+    size, step or data length is not usable."""
+    skipped = '%s: skipped a %r image %d x %d, step %d, %d bytes' % (what, msg.encoding, msg.width, msg.height,
+                                                                   msg.step, len(msg.data))
+    depth = IMAGE_ENCODINGS.get(msg.encoding)
+    if depth is None:
+        return Problem('image encoding', '%s: unsupported encoding. Publish bgr8, rgb8, mono8 or bayer_* images '
+                       '(any of %s)' % (skipped, ', '.join(sorted(IMAGE_ENCODINGS))))
+    if not (0 < msg.width <= MAX_IMAGE_SIDE and 0 < msg.height <= MAX_IMAGE_SIDE):
+        return Problem('image size', '%s: width and height must be 1 … %d' % (skipped, MAX_IMAGE_SIDE))
+    if msg.step < msg.width * depth:
+        return Problem('image step', '%s: step is below width × %d bytes per pixel' % (skipped, depth))
+    if len(msg.data) != msg.step * msg.height:
+        return Problem('image data', '%s: data must hold step × height = %d bytes' % (skipped, msg.step * msg.height))
+    return None
+
+
+#: How far a stamp may be from the receiving node's clock; one definition for every node.
+STAMP_PARAMS = (
+    Param('max_stamp_future', 0.5, float, 's a stamp may be ahead of this node\'s clock (clock offset '
+          'between machines); later ones are refused', non_negative),
+    Param('max_stamp_age', 5.0, float, 's a stamp may be behind this node\'s clock (camera and processing '
+          'latency); older ones are refused', non_negative),
+)
+
+
+class StampCheck(object):
+    """Refuses stamps that are unset, not normalised, or further from `now` than the tolerances."""
+
+    def __init__(self, max_future, max_age):
+        self.max_future, self.max_age = max_future, max_age
+
+    @classmethod
+    def from_params(cls, params):
+        return cls(params['max_stamp_future'], params['max_stamp_age'])
+
+    def problem(self, secs, nsecs, now, what):
+        """Problem of the stamp (secs, nsecs) of `what` received at `now` (s, the node's clock)."""
+        if not nsecs < 1000000000:
+            return Problem('stamp nanoseconds', '%s: stamp nanoseconds %d is not below 10^9; refused'
+                           % (what, nsecs))
+        if secs == 0 and nsecs == 0:
+            return Problem('stamp zero', '%s: stamp 0 (unset); refused. Stamp messages with their capture time'
+                           % what)
+        if not now > 0:
+            return Problem('no clock', '%s: this node has no clock yet (use_sim_time without /clock?); refused'
+                           % what)
+        ahead = secs + nsecs * 1e-9 - now
+        if ahead > self.max_future:
+            return Problem('stamp future', '%s: stamp %.3f s ahead of this node\'s clock (max_stamp_future %g); '
+                           'refused. Synchronise the machines\' clocks' % (what, ahead, self.max_future))
+        if -ahead > self.max_age:
+            return Problem('stamp past', '%s: stamp %.3f s behind this node\'s clock (max_stamp_age %g); refused. '
+                           'Replaying a bag? Use rosbag play --clock with /use_sim_time true'
+                           % (what, -ahead, self.max_age))
+        return None
+
+
+def positive_semidefinite_3x3(covariances):
+    """(k,) bool: which of the (k, 3, 3) matrices are finite, symmetric and positive semi-definite.
+
+    By their principal minors (all of them, as semi-definiteness needs), each compared with the
+    matrix's scale; no LAPACK call, whose thread pool costs more than these small matrices."""
+    c = np.asarray(covariances, np.float64).reshape(-1, 3, 3)
+    finite = np.isfinite(c).all(axis=(1, 2))
+    c = np.where(finite[:, None, None], c, 0.0)
+    scale = np.maximum(np.abs(c).max(axis=(1, 2), initial=0.0), 1e-300)
+    tolerance = 1e-9 * scale
+    symmetric = np.abs(c - c.transpose(0, 2, 1)).max(axis=(1, 2), initial=0.0) <= tolerance
+    d0, d1, d2 = c[:, 0, 0], c[:, 1, 1], c[:, 2, 2]
+    m01 = d0 * d1 - c[:, 0, 1] ** 2
+    m02 = d0 * d2 - c[:, 0, 2] ** 2
+    m12 = d1 * d2 - c[:, 1, 2] ** 2
+    det = d0 * m12 - c[:, 0, 1] * (c[:, 0, 1] * d2 - c[:, 1, 2] * c[:, 0, 2]) \
+        + c[:, 0, 2] * (c[:, 0, 1] * c[:, 1, 2] - d1 * c[:, 0, 2])
+    return (finite & symmetric & (np.minimum(np.minimum(d0, d1), d2) >= -tolerance)
+            & (np.minimum(np.minimum(m01, m02), m12) >= -tolerance * scale)
+            & (det >= -tolerance * scale * scale))

@@ -1,0 +1,62 @@
+"""The shared input checks: images, stamps, covariances, view geometry."""
+import numpy as np
+import pytest
+from sensor_msgs.msg import Image
+
+from tycho_common.checks import StampCheck, image_problem, positive_semidefinite_3x3
+from tycho_common.geometry import convex_polygon, inside_convex
+
+
+def image(encoding='mono8', width=640, height=480, step=None, length=None):
+    step = width * {'mono8': 1, 'bgr8': 3, 'mono16': 2}.get(encoding, 1) if step is None else step
+    return Image(encoding=encoding, width=width, height=height, step=step,
+                 data=bytes(step * height if length is None else length))
+
+
+def test_images_of_every_broken_shape_are_refused_with_the_reason():
+    assert image_problem(image(), 'tracker') is None
+    assert image_problem(image('bgr8'), 'tracker') is None
+    cases = {'image size': [image(width=0, step=640, length=307200),      # the image that killed the tracker
+                            image(height=0), image(width=20000)],
+             'image step': [image('bgr8', step=640)],
+             'image data': [image(length=100), image(length=640 * 480 + 1)],
+             'image encoding': [image('32FC1'), image('no_such_encoding')]}
+    for kind, images in cases.items():
+        for msg in images:
+            problem = image_problem(msg, 'tracker')
+            assert problem.kind == kind and problem.text.startswith('tracker: skipped a %r image' % msg.encoding)
+
+
+def test_stamps_unset_unnormalised_or_far_from_the_clock_are_refused():
+    check = StampCheck(max_future=0.5, max_age=5.0)
+    now = 1000.0
+    assert check.problem(999, 900000000, now, 'x') is None
+    assert check.problem(1000, 400000000, now, 'x') is None
+    expected = {(0, 0): 'stamp zero', (1000, 2 ** 32 - 1): 'stamp nanoseconds', (1001, 0): 'stamp future',
+                (1000 + 86400, 0): 'stamp future', (4102444800, 0): 'stamp future', (994, 0): 'stamp past',
+                (5, 0): 'stamp past'}
+    for (secs, nsecs), kind in expected.items():
+        assert check.problem(secs, nsecs, now, 'x').kind == kind, (secs, nsecs)
+    assert 'rosbag play --clock' in check.problem(5, 0, now, 'x').text
+    assert check.problem(1, 0, 0.0, 'x').kind == 'no clock'
+
+
+def test_positive_semidefinite():
+    good = [np.eye(3) * 1e-6, np.zeros((3, 3)), np.diag([1e-6, 1e-6, 0.0]),
+            np.array([[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]])]
+    bad = [-np.eye(3) * 1e-6, np.diag([1e-6, 1e-6, -1e-6]), np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+           np.array([[1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), np.full((3, 3), np.nan),
+           np.diag([np.inf, 1.0, 1.0])]
+    assert positive_semidefinite_3x3(good + bad).tolist() == [True] * len(good) + [False] * len(bad)
+    assert positive_semidefinite_3x3(np.zeros((0, 3, 3))).shape == (0,)
+
+
+@pytest.mark.parametrize('turning', [1, -1])
+def test_points_inside_a_convex_view_with_a_margin(turning):
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]])[::turning]
+    points = [[1.0, 0.5], [2.05, 0.5], [2.2, 0.5], [-0.05, -0.05], [1.0, 1.2], [np.nan, 0.5], [20532, -22224]]
+    assert inside_convex(points, square, margin=0.1).tolist() == [True, True, False, True, False, False, False]
+    assert inside_convex(points, square).tolist()[:2] == [True, False]
+    assert convex_polygon(square)
+    assert not convex_polygon(square[:2]) and not convex_polygon([[0, 0], [1, 1], [2, 2]])
+    assert not convex_polygon([[0, 0], [2, 0], [1, 0.2], [2, 1], [0, 1]]) and not convex_polygon([[0, 0], [1, np.inf], [1, 0]])

@@ -50,14 +50,15 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     time.sleep(1.0)
 
     # The transformer: wrong lengths, an ID outside the dictionary, a foreign layout; then a good message.
-    for bad in ([1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1], [1, 2, 60] + EXAMPLE_MESSAGE[1:]):
+    now = ros.Time.now()
+    for bad in ([1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1], [now.secs, 2, 60] + EXAMPLE_MESSAGE[1:]):
         positions.publish(UInt32MultiArray(data=bad))
     foreign = MultiArrayLayout(dim=[MultiArrayDimension(label='pixels', size=9, stride=9)])
     positions.publish(UInt32MultiArray(layout=foreign, data=[1, 2] + EXAMPLE_MESSAGE))
-    positions.publish(UInt32MultiArray(data=[0, 5] + EXAMPLE_MESSAGE))   # sec 0 is still published
+    positions.publish(UInt32MultiArray(data=[now.secs, 5] + EXAMPLE_MESSAGE))
     recorder.wait_until(lambda m: m['/camera_0/epuck_7/odom'], 20, 'the transformer output')
     (odom,) = recorder.snapshot()['/camera_0/epuck_7/odom']
-    assert (odom.header.stamp.secs, odom.header.stamp.nsecs) == (0, 5)
+    assert (odom.header.stamp.secs, odom.header.stamp.nsecs) == (now.secs, 5)
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
     assert odom.header.frame_id == 'odom' and odom.child_frame_id == 'base_link_7'
     assert odom.pose.covariance[0] == odom.pose.covariance[7] == odom.pose.covariance[35] == 1e-6
@@ -86,7 +87,7 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     assert fine.corners[0].ravel() == pytest.approx([39.5, 19.5, 119.5, 19.5, 119.5, 99.5, 39.5, 99.5], abs=0.05)
     assert process.poll() is None
     log = open(process.log_path).read()
-    assert "encoding 'no_such_encoding'" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
+    assert "skipped a 'no_such_encoding' image" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
     assert 'positions_stamped has 1 entries' in log and 'tag ID 60 is outside the dictionary' in log
     assert "positions layout ['pixels'] is not Tycho's" in log
 

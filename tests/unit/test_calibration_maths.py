@@ -8,7 +8,7 @@ import yaml
 from tycho_tracker.positions import PositionsFrame
 from tycho_transformer.board import board_tag_positions
 from tycho_transformer.calibration import (BoardCalibration, board_centres, calibration_file,
-                                           calibration_yaml, fit_board)
+                                           calibration_yaml, fit_board, fit_problem)
 from tycho_transformer.transform import Calibration, arena_from_pixels
 
 
@@ -63,7 +63,8 @@ def test_averaging_noisy_frames_and_residual():
     for _ in range(40):
         board.add(synthetic_frame(truth, noise=0.3, rng=rng, extra_ids=(3, 4)))
     assert board.complete and len(board.views) == 30
-    result, residual = board.result()
+    result, residual, problem = board.result()
+    assert problem is None
     assert abs(math.remainder(result.angular_offset - truth.angular_offset, 2 * math.pi)) < math.radians(0.05)
     assert result.scale_factor == pytest.approx(truth.scale_factor, rel=1e-3)
     # 0.3 px of corner noise, 0.15 px per centre, 2.5 mm/px: about 0.4 mm.
@@ -76,20 +77,39 @@ def test_a_frame_without_the_whole_board_does_not_count():
     keep = frame.ids != 23
     partial = frame._replace(ids=frame.ids[keep], corners=frame.corners[keep])
     board = BoardCalibration(frames=2)
-    assert board.add(partial) == [23]
+    assert board.add(partial) == ([23], None)
     doubled = frame._replace(ids=np.append(frame.ids, 17), corners=np.vstack([frame.corners, frame.corners[:1]]))
-    assert board.add(doubled) == [17]
+    assert board.add(doubled) == ([17], None)
     assert board.views == []
 
 
-def test_bad_board_gives_a_large_residual():
+def test_bad_views_are_refused_and_never_make_a_result():
     truth = Calibration(-810.0, 610.0, 0.3, 0.0025)
     frame = synthetic_frame(truth)
     moved = frame.corners.copy()
     moved[list(frame.ids).index(31)] += 8.0    # one tag 8 px (2 cm) off
+    at_zero = np.zeros_like(frame.corners)     # every corner at pixel 0: the fit would be infinite
+    tiny = (frame.corners - frame.corners.mean(axis=(0, 1))) * 0.01 + 500.0   # a board 1.2 px wide
+    mirrored = frame.corners * [-1.0, 1.0] + [1620.0, 0.0]
     board = BoardCalibration(frames=1)
-    board.add(frame._replace(corners=moved))
-    assert board.result()[1] > 5e-3
+    expected = {'calibration residual': moved, 'calibration not finite': at_zero,
+                'calibration degenerate': tiny}
+    for kind, corners in expected.items():
+        missing, problem = board.add(frame._replace(corners=corners))
+        assert missing == [] and problem.kind == kind, kind
+    assert board.add(frame._replace(corners=mirrored))[1] is not None
+    assert board.views == [] and not board.complete
+    assert board.add(frame) == ([], None) and board.complete
+    assert board.result()[2] is None
+
+
+def test_fit_problem_refuses_non_finite_and_nan_residuals():
+    good = Calibration(-810.0, 610.0, 0.3, 0.0025)
+    assert fit_problem(good, 0.001, 0.005) is None
+    assert fit_problem(good, float('nan'), 0.005).kind == 'calibration not finite'
+    assert fit_problem(good._replace(scale_factor=float('inf')), 0.0, 0.005).kind == 'calibration not finite'
+    assert fit_problem(good._replace(scale_factor=-0.0025), 0.0, 0.005).kind == 'calibration degenerate'
+    assert fit_problem(good, 0.006, 0.005).kind == 'calibration residual'
 
 
 def test_yaml_reads_back_as_floats(tmp_path):

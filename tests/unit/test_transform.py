@@ -10,6 +10,7 @@ from tycho_transformer.transform import (Calibration, CalibrationError, arena_fr
 
 EXAMPLE = Calibration(x_offset=-800.0, y_offset=600.0, angular_offset=0.1, scale_factor=0.002)
 EXAMPLE_MESSAGE = [5, 6, 7, 810, 590, 830, 591, 830, 611, 809, 610]
+IMAGE = (1620, 1220)
 
 
 def test_worked_example_corners():
@@ -20,7 +21,7 @@ def test_worked_example_corners():
 
 
 def test_worked_example_pose():
-    (pose,), problems = frame_poses(decode_positions(EXAMPLE_MESSAGE), EXAMPLE, 50)
+    (pose,), problems = frame_poses(decode_positions(EXAMPLE_MESSAGE), EXAMPLE, 50, IMAGE)
     assert problems == []
     assert pose.tag_id == 7
     assert (pose.x, pose.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
@@ -46,13 +47,30 @@ def test_square_fit_yaw_agrees_on_a_perfect_square_and_halves_the_noise():
 
 
 def test_unknown_ids_and_duplicates_are_reported_and_dropped():
-    data = [1, 2] + [7, 810, 590, 830, 591, 830, 611, 809, 610] + [60, 0, 0, 1, 0, 1, 1, 0, 1] + \
+    data = [1, 2] + [7, 810, 590, 830, 591, 830, 611, 809, 610] + [60, 30, 30, 40, 30, 40, 40, 30, 40] + \
            [7, 10, 10, 20, 10, 20, 20, 10, 20] + [9, 10, 10, 20, 10, 20, 20, 10, 20]
-    poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50)
+    poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50, IMAGE)
     assert [p.tag_id for p in poses] == [9]
     assert poses[0].x == pytest.approx(tag_poses([9], np.array([[[10, 10], [20, 10], [20, 20], [10, 20]]]), EXAMPLE)[0].x)
-    assert any('60' in p and 'outside' in p for p in problems)
-    assert any('tag ID 7 detected 2 times' in p for p in problems)
+    assert any('60' in p.text and 'outside' in p.text for p in problems)
+    assert any('tag ID 7 detected 2 times' in p.text for p in problems)
+
+
+def test_markers_outside_the_image_or_not_squares_are_dropped():
+    good = [10, 10, 20, 10, 20, 20, 10, 20]
+    markers = {1: good, 2: [1610, 10, 1625, 10, 1625, 20, 1610, 20],          # a corner beyond the width
+               3: [10, 1210, 20, 1210, 20, 1221, 10, 1221],                    # beyond the height
+               4: [10, 10, 10, 20, 20, 20, 20, 10],                            # turning the wrong way
+               5: [10, 10, 20, 10, 30, 10, 40, 10],                            # collinear
+               6: [10, 10, 12, 10, 12, 12, 10, 12],                            # 4 px²
+               7: [10, 10, 20, 10, 12, 12, 10, 20],                            # not convex
+               8: [0, 0, 1620, 0, 1620, 1220, 0, 1220]}                        # the whole image: a square
+    data = [1, 2] + [v for tag, corners in markers.items() for v in [tag] + corners]
+    poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50, IMAGE)
+    assert [p.tag_id for p in poses] == [1, 8]
+    kinds = sorted(p.kind for p in problems)
+    assert kinds == ['corners outside the image'] * 2 + ['degenerate marker'] * 4
+    assert any('tag 2: a corner outside the 1620 x 1220 image' in p.text for p in problems)
 
 
 def test_calibration_values_are_checked():

@@ -19,6 +19,8 @@ import re
 import numpy as np
 from std_msgs.msg import MultiArrayDimension, MultiArrayLayout, UInt32MultiArray
 
+from tycho_common.checks import Problem
+
 POSITIONS_TOPIC = 'tracker/positions_stamped'
 SUBPIXEL_TOPIC = 'tracker/positions_subpixel'
 SUBPIXELS = 256                     # corner units per pixel on SUBPIXEL_TOPIC
@@ -34,7 +36,11 @@ in pixels."""
 
 
 class MalformedPositions(ValueError):
-    """A positions array that does not follow the layout."""
+    """A positions array that does not follow the layout; `kind` names the problem for rate limiting."""
+
+    def __init__(self, kind, text):
+        ValueError.__init__(self, text)
+        self.kind = kind
 
 
 def topic_of(subpixel):
@@ -58,7 +64,7 @@ def decode_positions(data, subpixels=1):
     its length is not 2 + 9k."""
     n_values = len(data)
     if n_values < HEADER_LENGTH or (n_values - HEADER_LENGTH) % STRIDE:
-        raise MalformedPositions('positions_stamped has %d entries; expected 2 + 9k (stamp, then '
+        raise MalformedPositions('positions length', 'positions_stamped has %d entries; expected 2 + 9k (stamp, then '
                                  'id and four x, y corners per marker)' % n_values)
     body = np.asarray(data[HEADER_LENGTH:], np.int64).reshape(-1, STRIDE)
     corners = body[:, 1:].reshape(-1, 4, 2).astype(np.float64)
@@ -87,10 +93,37 @@ def frame_of_message(message):
         return decode_positions(message.data)
     unit = _CORNER_LABEL_PATTERN.match(dims[-1].label) if len(dims) == 2 else None
     if unit is None or message.layout.data_offset != HEADER_LENGTH:
-        raise MalformedPositions('positions layout %r is not Tycho\'s (expected none, or markers × '
+        raise MalformedPositions('positions layout', 'positions layout %r is not Tycho\'s (expected none, or markers × '
                                  '"%s")' % ([d.label for d in dims], CORNER_LABEL))
     frame = decode_positions(message.data, int(unit.group(1)))
     if dims[0].size != len(frame.ids):
-        raise MalformedPositions('positions layout announces %d markers, data holds %d'
+        raise MalformedPositions('positions layout', 'positions layout announces %d markers, data holds %d'
                                  % (dims[0].size, len(frame.ids)))
     return frame
+
+
+MIN_MARKER_AREA = 9.0    # px²: a 3 × 3 px square; the arena's markers are 16–20 px wide
+
+
+def usable_markers(frame, width, height):
+    """(the frame with its usable markers only, [Problem] for the others) of a decoded frame from an
+    image `width` × `height` px: a marker is usable when its corners lie inside the image and form a
+    convex quadrilateral of at least MIN_MARKER_AREA px², turning the way OpenCV orders corners (TL,
+    TR, BR, BL: clockwise on the image)."""
+    corners = frame.corners
+    x, y = corners[..., 0], corners[..., 1]
+    inside = ((x >= 0) & (x <= width) & (y >= 0) & (y <= height)).all(axis=1)
+    edges = np.roll(corners, -1, axis=1) - corners
+    turns = edges[..., 0] * np.roll(edges, -1, axis=1)[..., 1] - edges[..., 1] * np.roll(edges, -1, axis=1)[..., 0]
+    area = 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    square = (turns > 0).all(axis=1) & (area >= MIN_MARKER_AREA)
+    problems = []
+    for k in np.flatnonzero(~inside):
+        problems.append(Problem('corners outside the image', 'tag %d: a corner outside the %d x %d image; marker '
+                                'dropped' % (frame.ids[k], width, height)))
+    for k in np.flatnonzero(inside & ~square):
+        problems.append(Problem('degenerate marker', 'tag %d: corners are not a convex marker of at least %g px² '
+                                'in OpenCV\'s order (area %.1f px²); marker dropped' % (frame.ids[k], MIN_MARKER_AREA,
+                                                                                     area[k])))
+    keep = inside & square
+    return frame._replace(ids=frame.ids[keep], corners=frame.corners[keep]), problems

@@ -1,5 +1,6 @@
 """What the tracker node does with one image, and its parameters."""
-from tycho_common.params import Param, read_params
+from tycho_common.checks import STAMP_PARAMS
+from tycho_common.params import Param, positive, read_params
 from tycho_tracker import aruco
 from tycho_tracker.edges import corners_from_edges
 from tycho_tracker.positions import SUBPIXELS, positions_message
@@ -13,6 +14,10 @@ def _dictionary(name):
     return None
 
 
+def share(value):
+    return None if 0 < value <= 1 else 'must be in (0, 1]'
+
+
 TRACKER_PARAMS = (
     Param('crop', False, bool, 'true: track image_cropped (the cropper\'s output); false: '
           'camera/image_rect_color'),
@@ -20,7 +25,12 @@ TRACKER_PARAMS = (
     Param('edge_refinement', False, bool, 'true: refine each marker\'s corners from lines fitted to its '
           'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
           'OpenCV\'s corners, as the original'),
-)
+    Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
+          'to its share of the machine (three trackers share the cores)', positive),
+    Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
+          'image; a costly image (noise) makes it skip the next ones instead (a 15 fps camera needs less)',
+          share),
+) + STAMP_PARAMS
 
 DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as a private parameter of '
                            'the same name (e.g. ~adaptiveThreshConstant); defaults: OpenCV\'s, except %s'

@@ -15,6 +15,7 @@ import time
 import numpy as np
 import yaml
 
+from tycho_common.checks import Problem
 from tycho_common.paths import package_dir
 from tycho_transformer.board import CALIBRATION_TAG_IDS, GRID_DIM, board_tag_positions
 from tycho_transformer.transform import Calibration, arena_from_pixels
@@ -43,7 +44,8 @@ def board_centres(frame):
 
 
 def fit_board(centres, grid_dim=GRID_DIM):
-    """Calibration of one view of the board ({tag id: x-negated centre})."""
+    """Calibration of one view of the board ({tag id: x-negated centre}); non-finite values for a
+    degenerate view (all centres at one point)."""
     ideal = board_tag_positions(grid_dim)
     p = np.array([ideal[i] for i in CALIBRATION_TAG_IDS])
     q = np.array([centres[i] for i in CALIBRATION_TAG_IDS])
@@ -54,7 +56,35 @@ def fit_board(centres, grid_dim=GRID_DIM):
     rotated = pc @ np.array([[c, -s], [s, c]]).T
     pixels_per_metre = np.sum(qc * rotated) / np.sum(pc * pc)
     offset = q_mean - pixels_per_metre * (np.array([[c, -s], [s, c]]) @ p_mean)
-    return Calibration(float(offset[0]), float(offset[1]), angle, 1.0 / pixels_per_metre)
+    with np.errstate(divide='ignore'):
+        scale = float(np.float64(1.0) / pixels_per_metre)
+    return Calibration(float(offset[0]), float(offset[1]), angle, scale)
+
+
+MIN_BOARD_PIXELS = 20.0   # px: the narrowest the board's 2 × grid_dim may look (1 m/px would be absurd)
+
+
+def fit_problem(calibration, residual_m, max_residual_m, grid_dim=GRID_DIM):
+    """Problem of a fit that is not finite, degenerate (the board smaller than MIN_BOARD_PIXELS, or
+    mirrored), or whose residual (m) is not below `max_residual_m`; None for a usable one."""
+    if not all(math.isfinite(v) for v in calibration) or not math.isfinite(residual_m):
+        return Problem('calibration not finite', 'the fit is not finite (%s, residual %s): the board\'s tags '
+                       'are not where a board can be' % (calibration_summary(calibration), residual_m))
+    if not 0 < calibration.scale_factor <= 2 * grid_dim / MIN_BOARD_PIXELS:
+        return Problem('calibration degenerate', 'the fit is degenerate (%s): the board spans %.1f px, at least '
+                       '%g expected' % (calibration_summary(calibration), 2 * grid_dim / calibration.scale_factor
+                                        if calibration.scale_factor else 0.0, MIN_BOARD_PIXELS))
+    if not residual_m <= max_residual_m:
+        return Problem('calibration residual', 'fit residual %.2f mm exceeds max_residual_mm %.2f (%s). Check that '
+                       'the board is flat, fully in view and built with grid_dim %.3f m'
+                       % (residual_m * 1e3, max_residual_m * 1e3, calibration_summary(calibration), grid_dim))
+    return None
+
+
+def calibration_summary(calibration):
+    return ('x_offset %.3f px, y_offset %.3f px, angular_offset %.6f rad (%.3f deg), scale_factor %.6e m/px'
+            % (calibration.x_offset, calibration.y_offset, calibration.angular_offset,
+               math.degrees(calibration.angular_offset), calibration.scale_factor))
 
 
 def average(calibrations):
@@ -79,27 +109,38 @@ def residual(calibration, views, grid_dim=GRID_DIM):
 
 
 class BoardCalibration(object):
-    """Collects views of the board until `frames` qualify, then gives the averaged calibration."""
+    """Collects views of the board until `frames` usable ones are in, then gives the averaged
+    calibration. A view whose own fit is not usable (fit_problem) is refused, so that one bad frame
+    cannot spoil the average."""
 
-    def __init__(self, frames=30, grid_dim=GRID_DIM):
-        self.frames, self.grid_dim = frames, grid_dim
+    def __init__(self, frames=30, grid_dim=GRID_DIM, max_residual_m=0.005):
+        self.frames, self.grid_dim, self.max_residual_m = frames, grid_dim, max_residual_m
         self.views = []
 
     def add(self, frame):
-        """Uses `frame` if it shows the whole board; returns the board tag IDs it lacks."""
+        """(board tag IDs the frame lacks, Problem of a refused view or None); the frame's view of the
+        board is kept when it shows all nine tags, each once, and fits."""
         centres, missing = board_centres(frame)
-        if not missing and len(self.views) < self.frames:
+        if missing or self.complete:
+            return missing, None
+        fit = fit_board(centres, self.grid_dim)
+        with np.errstate(all='ignore'):
+            problem = fit_problem(fit, residual(fit, [centres], self.grid_dim), self.max_residual_m, self.grid_dim)
+        if problem is None:
             self.views.append(centres)
-        return missing
+        return [], problem
 
     @property
     def complete(self):
         return len(self.views) >= self.frames
 
     def result(self):
-        """(Calibration, residual in metres) of the views collected."""
+        """(Calibration, residual in metres, Problem or None) of the views collected: the Problem
+        says why the result must not be written."""
         calibration = average([fit_board(view, self.grid_dim) for view in self.views])
-        return calibration, residual(calibration, self.views, self.grid_dim)
+        with np.errstate(all='ignore'):
+            residual_m = residual(calibration, self.views, self.grid_dim)
+        return calibration, residual_m, fit_problem(calibration, residual_m, self.max_residual_m, self.grid_dim)
 
 
 def calibration_yaml(calibration, residual_m, frames):

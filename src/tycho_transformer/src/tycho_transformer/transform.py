@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
+from tycho_common.checks import Problem
 from tycho_common.params import Param
+from tycho_tracker.positions import usable_markers
 
 Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
 Calibration.__doc__ = """Transformer calibration: x_offset, y_offset (px, x-negated image frame),
@@ -22,6 +24,8 @@ CALIBRATION_KEYS = Calibration._fields
 #: Pose covariance of every measurement (6 × 6 row-major, x y z roll pitch yaw): the original's 1e-6
 #: on x, y and yaw, zero elsewhere.
 POSE_COVARIANCE = tuple(1e-6 if i in (0, 7, 35) else 0.0 for i in range(36))
+#: The same as the 3 × 3 covariance of (x, y, yaw), row-major (tycho_msgs/TagPose).
+PLANAR_COVARIANCE = tuple(POSE_COVARIANCE[6 * a + b] for a in (0, 1, 5) for b in (0, 1, 5))
 
 #: Which tracker topic the transformer and the calibrator read; one definition for both nodes.
 SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read tracker/positions_subpixel '
@@ -56,26 +60,33 @@ def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
             for i, (x, y), yaw in zip(ids, centres, yaws)]
 
 
-def frame_poses(frame, calibration, dictionary_size, yaw_estimate='top_edge'):
-    """(poses, problems) of a decoded positions frame: one pose per tag ID seen once; problems: texts
-    about IDs outside the dictionary and duplicates. An ID detected twice in one frame is dropped:
-    at least one of the two is another tag misread, and nothing tells which (the original kept the
-    last, which could put a robot on its neighbour)."""
-    problems = []
-    where = collections.OrderedDict()
-    for index, tag_id in enumerate(frame.ids.tolist()):
-        if not 0 <= tag_id < dictionary_size:
-            problems.append('tag ID %d is outside the dictionary (0 … %d); dropped' % (tag_id, dictionary_size - 1))
-            continue
-        where.setdefault(tag_id, []).append(index)
+def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='top_edge'):
+    """(poses, problems) of a decoded positions frame from an image of `image_size` (width, height):
+    one pose per tag ID seen once whose marker is a plausible square inside the image; problems:
+    tycho_common.checks.Problem for every marker dropped. An ID detected twice in one frame is
+    dropped: at least one of the two is another tag misread, and nothing tells which (the original
+    kept the last, which could put a robot on its neighbour)."""
+    frame, problems = usable_markers(frame, *image_size)
+    ids = frame.ids.tolist()
     keep = []
-    for tag_id, indices in where.items():
-        if len(indices) > 1:
-            problems.append('tag ID %d detected %d times in one frame (a misread tag?); dropped'
-                            % (tag_id, len(indices)))
+    for index, tag_id in enumerate(ids):
+        if not 0 <= tag_id < dictionary_size:
+            problems.append(Problem('tag outside the dictionary', 'tag ID %d is outside the dictionary (0 … %d); '
+                                    'dropped' % (tag_id, dictionary_size - 1)))
+        elif ids.count(tag_id) > 1:
+            if ids.index(tag_id) == index:
+                problems.append(Problem('tag seen twice', 'tag ID %d detected %d times in one frame (a misread '
+                                        'tag?); dropped' % (tag_id, ids.count(tag_id))))
         else:
-            keep += indices
+            keep.append(index)
     return tag_poses(frame.ids[keep], frame.corners[keep], calibration, yaw_estimate), problems
+
+
+def camera_view(calibration, image_size):
+    """(4, 2) arena coordinates of the image's corners: the outline of what the camera sees at tag
+    height, in the order of the image's top-left, top-right, bottom-right, bottom-left."""
+    width, height = image_size
+    return arena_from_pixels([[0, 0], [width, 0], [width, height], [0, height]], calibration)
 
 
 class CalibrationError(ValueError):

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark of the built-in fusion: CPU % of the fusion node (one core = 100 %) with N tags seen by
-three cameras at 15 fps and 30 Hz output, fed synthetic camera odometry by a separate process which
-also subscribes to every output, as ARGoS does; then the end-to-end latency, image stamp → fused pose
+three cameras at 15 fps and 30 Hz output, fed synthetic camera frames (tycho_msgs/TagPoses) by a
+separate process which also subscribes to every output, as ARGoS does; then the end-to-end latency, image stamp → fused pose
 received, p50 / p95, of the whole simulated system (multi_camera.launch camera:=sim fusion:=builtin)
 with N robots, in real time and at half speed on simulated time.
 
@@ -24,28 +24,32 @@ UKF_CONFIG = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config', 'ukf_ty
 
 
 def feed(tags):
-    """Publishes /camera_<i>/epuck_<j>/odom for `tags` tags on circles, 15 fps per camera, and
-    subscribes to every /epuck_<j>/odometry/filtered."""
+    """Publishes /camera_<i>/tag_poses with `tags` tags on circles, 15 fps per camera, and views that
+    cover them; subscribes to every /epuck_<j>/odometry/filtered."""
     import rospy
-    from tycho_common.odometry import planar_odometry
+    from geometry_msgs.msg import Point32, PolygonStamped
     from nav_msgs.msg import Odometry
+    from tycho_common.odometry import tag_poses_message
+    from tycho_msgs.msg import TagPoses
     rospy.init_node('fusion_feeder', anonymous=True)
-    covariance = [1e-6 if i in (0, 7, 35) else 0.0 for i in range(36)]
+    covariance = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
     for j in range(tags):   # like ARGoS, consume every output
         rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry, lambda m: None)
-    pubs = [[rospy.Publisher('/camera_%d/epuck_%d/odom' % (c, j), Odometry, queue_size=20) for j in range(tags)]
-            for c in range(3)]
+    pubs = [rospy.Publisher('/camera_%d/tag_poses' % c, TagPoses, queue_size=20) for c in range(3)]
+    views = [rospy.Publisher('/camera_%d/view' % c, PolygonStamped, queue_size=1, latch=True) for c in range(3)]
+    for view in views:
+        outline = PolygonStamped()
+        outline.header.frame_id = 'odom'
+        outline.polygon.points = [Point32(x, y, 0) for x, y in ((-2, -2), (2, -2), (2, 2), (-2, 2))]
+        view.publish(outline)
     time.sleep(2.0)
     rate = rospy.Rate(15)
     while not rospy.is_shutdown():
         stamp = rospy.Time.now()
         t = stamp.to_sec()
+        poses = [(j, math.cos(0.1 * t + j), math.sin(0.1 * t + j), 0.1 * t + j + math.pi / 2) for j in range(tags)]
         for c in range(3):
-            for j in range(tags):
-                a = 0.1 * t + j
-                msg = planar_odometry(stamp, 'odom', 'base_link_%d' % j, math.cos(a), math.sin(a), a + math.pi / 2,
-                                      covariance)
-                pubs[c][j].publish(msg)
+            pubs[c].publish(tag_poses_message(stamp, 'odom', poses, covariance))
         rate.sleep()
 
 

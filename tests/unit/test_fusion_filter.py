@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tycho_fusion.config import fusion_config, tag_topic, FusionConfigError
+from tycho_fusion.config import FusionConfigError, frames_topic, fusion_config, view_topic
 from tycho_fusion.engine import FusionEngine
 from tycho_fusion.filter import VX, VY, VYAW, X, Y, YAW
 
@@ -55,20 +55,89 @@ def estimates(result):
     return [e for _, es in result for e in es]
 
 
-def test_T1a_first_message_starts_the_tag_exactly():
+def started(eng, t=1.0, x=1.0, y=2.0, yaw=0.0):
+    """Starts tag 7 with poses of two images (the second confirms it); returns the first output."""
+    eng.add(CAM2, 7, t - TICK, 'odom', x, y, yaw, cov(1e-6))
+    eng.add(CAM2, 7, t, 'odom', x, y, yaw, cov(1e-6))
+    (e,) = eng.tick(t)
+    return e
+
+
+def test_T1a_first_message_starts_the_tag_exactly_a_later_image_confirms_it():
     eng = engine()
     eng.add(CAM2, 7, 0.995, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
-    (e,) = eng.tick(1.0)
-    assert e.stamp == 0.995
+    # Departure: the track is tentative (not published) until a pose of a later image confirms it.
+    assert eng.tick(1.0) == []
+    assert eng.initialised[0] and not eng.confirmed[0]
+    x, P = eng.bank.x[0], eng.bank.P[0]
+    assert np.allclose(x[[X, Y, YAW]], [1, 2, 0.5], atol=1e-12)
+    assert np.allclose(x[[VX, VY, VYAW]], 0)
+    assert np.allclose(np.diag(P)[[X, Y, YAW]], 1e-6)
+    assert np.allclose(np.diag(P)[[VX, VY, VYAW]], 1e-9)
+    eng.add(CAM2, 7, 0.995 + 1 / 15.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
+    (e,) = eng.tick(1.0 + 1 / 15.0)
+    assert e.stamp == 0.995 + 1 / 15.0
     assert np.allclose(e.state[[X, Y, YAW]], [1, 2, 0.5], atol=1e-12)
-    assert np.allclose(e.state[[VX, VY, VYAW]], 0)
-    assert np.allclose(np.diag(e.covariance)[[X, Y, YAW]], 1e-6)
-    assert np.allclose(np.diag(e.covariance)[[VX, VY, VYAW]], 1e-9)
+
+
+def test_departure_an_unconfirmed_track_is_dropped_and_a_silent_one_forgotten():
+    eng = engine()
+    eng.add(CAM2, 7, 1.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))        # a single misread or injected pose
+    assert eng.tick(1.0) == []
+    eng.add(CAM2, 7, 1.1, 'odom', 2.0, 2.0, 0.5, cov(1e-6))        # out of reach: does not confirm it
+    for now in np.arange(1.1, 1.0 + eng.confirm_timeout + 0.1, TICK):
+        assert eng.tick(now) == []
+    assert not eng.initialised[0]
+    # A confirmed track is published held once stale, then no longer once forgotten.
+    started(eng, t=3.0)
+    outputs = [(now, eng.tick(now)) for now in np.arange(3.0 + TICK, 3.0 + eng.forget_timeout + 1.0, TICK)]
+    held = [now for now, es in outputs if es]
+    assert held and all(e.stale for now, es in outputs if now > 3.0 + eng.stale_timeout + 0.1 for e in es)
+    assert 3.0 + eng.forget_timeout - 0.1 < max(held) <= 3.0 + eng.forget_timeout + TICK
+
+
+def test_departure_unserved_tags_are_refused():
+    eng = FusionEngine(fusion_config(UKF_TYCHO), [3, 7])
+    for tag in (5, 8, -1, 2 ** 40):
+        assert 'not one this fusion serves' in eng.add(CAM2, tag, 1.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
+    assert not eng.initialised.any() and len(eng._queued) == 0
+
+
+def test_departure_bad_covariances_and_poses_are_refused():
+    eng = engine()
+    bad = {'covariance not finite': cov(np.nan), 'negative': -cov(1e-6),
+           'asymmetric': np.array([[1e-6, 1e-7, 0], [0, 1e-6, 0], [0, 0, 1e-6]]),
+           'indefinite': np.array([[1e-6, 2e-6, 0], [2e-6, 1e-6, 0], [0, 0, 1e-6]])}
+    for name, covariance in bad.items():
+        assert 'positive semi-definite' in eng.add(CAM2, 7, 1.0, 'odom', 1.0, 2.0, 0.5, covariance), name
+    assert 'not finite' in eng.add(CAM2, 7, 1.0, 'odom', np.nan, 2.0, 0.5, cov(1e-6))
+    assert 'not finite' in eng.add(CAM2, 7, 1.0, 'odom', 1.0, np.inf, 0.5, cov(1e-6))
+    assert "frame 'map'" in eng.add(CAM0, 7, 1.0, 'map', 1.0, 2.0, 0.5, cov(1e-6))
+    assert len(eng._queued) == 0
+    # None of them moved the per-topic stamp gate: a good pose of the same stamp is taken.
+    assert eng.add(CAM2, 7, 1.0, 'odom', 1.0, 2.0, 0.5, np.zeros((3, 3))) is None
+
+
+def test_departure_random_poses_never_restart_a_tag_agreeing_ones_do():
+    eng = engine()
+    started(eng)
+    rng = np.random.default_rng(3)
+    t = 1.0
+    for k in range(200):               # injected poses all over the arena, between the robot's own
+        t += 0.005
+        eng.add(CAM2, 7, t, 'odom', *rng.uniform(-1.5, 1.5, 2), 0.0, cov(1e-6))
+        eng.tick(t)
+    assert np.allclose(eng.bank.x[0][[X, Y]], [1.0, 2.0], atol=1e-6)
+    for k in range(8):                 # the robot was moved by hand: eight agreeing poses restart it
+        t += 1 / 15.0
+        eng.add(CAM2, 7, t, 'odom', -1.0, 0.5, 0.0, cov(1e-6))
+        eng.tick(t)
+    assert np.allclose(eng.bank.x[0][[X, Y]], [-1.0, 0.5], atol=1e-6)
 
 
 def test_T1b_static_pose_one_output_per_tick_covariance_reflects_the_measurement():
     result = run(engine(), 10.0, lambda t, k: [(CAM2, 1.0, 2.0, 0.5, 1e-6)])
-    assert all(len(es) == 1 for _, es in result)
+    assert result[0][1] == [] and all(len(es) == 1 for _, es in result[1:])   # the first is tentative
     for e in estimates(result):
         assert np.allclose(e.state[[X, Y, YAW]], [1, 2, 0.5], atol=1e-9)
     last = estimates(result)[-1]
@@ -158,7 +227,9 @@ def test_T5a_b_stamps_zero_and_older_are_ignored():
     assert eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6)) is None
     assert 'older' in eng.add(CAM2, 7, 0.9, 'odom', 5, 5, 0, cov(1e-6))
     assert eng.add(CAM2, 7, 1.0, 'odom', 1.001, 2, 0, cov(1e-6)) is None     # equal stamp accepted
-    (e,) = eng.tick(1.01)
+    assert eng.tick(1.01) == []                     # tentative: no later image yet
+    assert eng.add(CAM2, 7, 1.02, 'odom', 1.0005, 2, 0, cov(1e-6)) is None
+    (e,) = eng.tick(1.03)
     assert e.state[X] == pytest.approx(1.0005, abs=1e-4)
     assert 'frame' in eng.add(CAM2, 7, 1.1, '/odom', 1, 2, 0, cov(1e-6))
 
@@ -192,8 +263,7 @@ def test_T5d_departure_lagged_input_is_fused_at_its_time():
 
 def test_T5e_future_message_waits_for_its_time():
     eng = engine()
-    eng.add(CAM2, 7, 1.0, 'odom', 1, 2, 0, cov(1e-6))
-    assert len(eng.tick(1.0)) == 1
+    started(eng, x=1, y=2, yaw=0)
     eng.add(CAM2, 7, 1.5, 'odom', 1.1, 2, 0, cov(1e-6))
     (e,) = eng.tick(1.2)                            # a prediction; the message still waits
     assert e.stamp == pytest.approx(1.0 + TICK) and e.state[X] == pytest.approx(1.0, abs=1e-9)
@@ -224,43 +294,16 @@ def test_configuration_checks_and_topics():
     config = fusion_config(UKF_TYCHO)
     assert [s.differential for s in config.sensors] == [True, True, False]
     assert config.sensor_timeout == pytest.approx(1 / 30.0)
-    assert tag_topic('camera_2/odom', 7) == '/camera_2/epuck_7/odom'
+    assert frames_topic('camera_2/odom') == '/camera_2/tag_poses' and view_topic('/camera_2/odom') == '/camera_2/view'
+    assert frames_topic('odom') == '/tag_poses'
 
 
-def test_wire_format_round_trips_through_genpy():
-    import io
+def test_output_bytes_decode_as_genpy_messages():
     import rospy
     from nav_msgs.msg import Odometry
     from tf2_msgs.msg import TFMessage
-    from tycho_common.odometry import planar_odometry
-    from tycho_fusion.output import odometry_bodies
-    from tycho_fusion.wire import odometry_bytes_batch, parse_odometry_batch, split_stamps, transforms_bytes
-    covariance = [0.0] * 36
-    covariance[0], covariance[1], covariance[6], covariance[7], covariance[35], covariance[5] = 1e-4, 2e-5, 2e-5, 3e-4, 5e-3, 7e-6
-    msg = planar_odometry(rospy.Time(12, 345), 'odom', 'base_link_3', 1.5, -0.25, 2.5, covariance)
-    buff = io.BytesIO()
-    msg.serialize(buff)
-    other = planar_odometry(rospy.Time(13, 0), 'map', 'base_link_10', 0.5, 0.5, 0.5, covariance)
-    other.pose.pose.orientation.w *= 2.0
-    second = io.BytesIO()
-    other.serialize(second)
-    third = io.BytesIO()
-    planar_odometry(rospy.Time(14, 0), 'odox', 'base_link_1', 0.0, 0.0, 0.0, covariance).serialize(third)
-    payloads = [buff.getvalue(), buff.getvalue()[:40], b'', second.getvalue(), buff.getvalue()[:-8],
-                third.getvalue(), buff.getvalue()]
-    batch = parse_odometry_batch(payloads)
-    assert batch.readable.tolist() == [True, False, False, True, False, True, True]
-    assert batch.frame_id == ['odom', '', '', 'map', '', 'odox', 'odom']
-    assert batch.stamp[0] == pytest.approx(12.000000345) and batch.frame_id[0] == 'odom'
-    assert (batch.x[0], batch.y[0], batch.yaw[0]) == pytest.approx((1.5, -0.25, 2.5))
-    assert np.allclose(batch.covariance[0], [[1e-4, 2e-5, 7e-6], [2e-5, 3e-4, 0.0], [0.0, 0.0, 5e-3]])
-    assert batch.problem[0] is None and batch.problem[1] == 'not a nav_msgs/Odometry (40 bytes)'
-    assert np.isnan(batch.x[[1, 2, 4]]).all()
-    assert batch.frame_id[3] == 'map' and batch.stamp[3] == 13.0
-    assert 'not normalised' in batch.problem[3]
-    # w doubled: (0, 0, sin(0.25), 2 cos(0.25)) normalised turns by 2 atan2(sin, 2 cos).
-    assert batch.yaw[3] == pytest.approx(2 * math.atan2(math.sin(0.25), 2 * math.cos(0.25)))
-    assert parse_odometry_batch([]).stamp.shape == (0,)
+    from tycho_fusion.output import odometry_bodies, split_stamps
+    from tycho_fusion.wire import odometry_bytes_batch, transforms_bytes
     assert split_stamps([12.000000345, 1797000000.9999999999]) == [(12, 345), (1797000001, 0)]
     ((secs, nsecs),) = split_stamps([1797000000 + 123456789e-9])   # as close as a float of epoch seconds allows
     assert secs == 1797000000 and abs(nsecs - 123456789) < 250

@@ -76,8 +76,17 @@ def fusion_config(params):
                         initial_covariance=planar_part(initial))
 
 
-def tag_topic(sensor_topic, tag_id):
-    """The per-tag topic a robot_localization node's remap gives `sensor_topic` (camera_0/odom →
-    /camera_0/epuck_7/odom)."""
-    head, _, tail = sensor_topic.strip('/').rpartition('/')
-    return '/%s/epuck_%d/%s' % (head, tag_id, tail) if head else '/epuck_%d/%s' % (tag_id, tail)
+def camera_namespace(sensor_topic):
+    """The camera namespace of an odomN topic as configured (camera_0/odom → /camera_0)."""
+    head = sensor_topic.strip('/').rpartition('/')[0]
+    return '/' + head if head else ''
+
+
+def frames_topic(sensor_topic):
+    """Where the fusion reads an odomN camera's frames (camera_0/odom → /camera_0/tag_poses)."""
+    return camera_namespace(sensor_topic) + '/tag_poses'
+
+
+def view_topic(sensor_topic):
+    """Where that camera's view outline is (camera_0/odom → /camera_0/view)."""
+    return camera_namespace(sensor_topic) + '/view'

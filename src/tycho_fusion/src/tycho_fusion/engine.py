@@ -20,12 +20,17 @@ Departures (all documented in the package README):
   off in this configuration): an absolute pose farther from the prediction than jump_distance +
   max_speed × (time since the tag's last accepted pose) — a misread tag ID that puts a tag on
   another robot — and a differential velocity above max_speed or max_turn_rate. After
-  RESTART_AFTER such poses in a row the tag starts again at the newest one;
+  RESTART_AFTER such poses in a row that agree with each other (the robot really is elsewhere,
+  not random input) the tag starts again at the newest one;
 - a tag starts at its first absolute measurement (robot_localization would start a tag first seen
-  by a differential camera at the origin);
+  by a differential camera at the origin), as a tentative track that is not published: an absolute
+  pose of a later image within reach confirms it; without one within `confirm_timeout` the track is
+  dropped (one misread or injected message never becomes a robot);
 - a tag no camera has seen for `stale_timeout` stops drifting: velocities and accelerations go to
   zero, the pose stays, its covariance keeps growing with Q·Δt, and it is published at every tick,
-  stamped with the tick time;
+  stamped with the tick time; after `forget_timeout` without a measurement it is dropped and no
+  longer published (a consumer then keeps its last pose, as the ARGoS plugin does);
+- measurements of tags the engine does not serve are refused;
 - a differential camera's displacement is turned into the body frame with the filter's heading
   rather than that camera's previous one, so that without the absolute camera the dead-reckoned path
   follows the cameras' positions instead of bending with a heading error;
@@ -35,6 +40,7 @@ import collections
 
 import numpy as np
 
+from tycho_common.checks import Problem, positive_semidefinite_3x3
 from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank, wrap
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
@@ -44,6 +50,8 @@ RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts
 JUMP_DISTANCE = 0.05       # m
 MAX_SPEED = 0.5            # m/s (an e-puck's top speed is 0.13)
 MAX_TURN_RATE = 10.0       # rad/s
+CONFIRM_TIMEOUT = 0.5      # s a new track may wait for the pose that confirms it
+FORGET_TIMEOUT = 10.0      # s without a measurement after which a tag is no longer published
 Estimate = collections.namedtuple('Estimate', 'tag_id stamp state covariance stale')
 
 
@@ -66,18 +74,23 @@ class FusionEngine(object):
     """All tags of one fusion: add() measurements as they arrive, tick() at the output frequency."""
 
     def __init__(self, config, tag_ids, stale_timeout=1.0, jump_distance=JUMP_DISTANCE, max_speed=MAX_SPEED,
-                 max_turn_rate=MAX_TURN_RATE):
+                 max_turn_rate=MAX_TURN_RATE, confirm_timeout=CONFIRM_TIMEOUT, forget_timeout=FORGET_TIMEOUT):
         self.config = config
         self.tag_ids = list(tag_ids)
         n = len(self.tag_ids)
         self.bank = FilterBank(n, config.process_noise, config.initial_covariance)
-        self.stale_timeout = stale_timeout
+        self.stale_timeout, self.confirm_timeout, self.forget_timeout = stale_timeout, confirm_timeout, forget_timeout
         self.jump_distance, self.max_speed, self.max_turn_rate = jump_distance, max_speed, max_turn_rate
         self.last_pose_time = np.full(n, -np.inf)
-        self.rejected_in_a_row = np.zeros(n, int)
+        # Rejected poses that agree with each other: where they are, when the last was, how many.
+        self.candidate = np.zeros((n, 2))
+        self.candidate_time = np.full(n, -np.inf)
+        self.candidate_count = np.zeros(n, int)
         self.rejected = 0
         self.filter_time = np.zeros(n)
         self.initialised = np.zeros(n, bool)
+        self.confirmed = np.zeros(n, bool)
+        self.started_at = np.full(n, -np.inf)     # tick time at which a tentative track started
         self.frozen = np.zeros(n, bool)
         self.last_output = np.full(n, -np.inf)
         self.last_measurement = np.full(n, -np.inf)
@@ -104,26 +117,33 @@ class FusionEngine(object):
         self._previous_covariance = np.zeros((len(sensors), n, 3, 3))
 
     def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
-        """Queues one odometry pose (covariance: 3 × 3 of x, y, yaw). Returns a problem text for a
-        dropped message, else None."""
+        """Queues one pose (covariance: 3 × 3 of x, y, yaw). Returns the problem text of a dropped
+        measurement, else None."""
         problems = self.add_batch([sensor_index], [tag_id], [stamp], [frame_id], [x], [y], [yaw], [covariance])
-        return problems[0] if problems else None
+        return problems[0].text if problems else None
 
     def add_batch(self, sensors, tag_ids, stamps, frame_ids, x, y, yaw, covariances):
         """Queues odometry poses (k of each; covariances (k, 3, 3) of x, y, yaw), in arrival order.
-        Returns the problem texts of the dropped ones. All at once with numpy: the fusion takes up to
+        Returns the Problems of the dropped ones. All at once with numpy: the fusion takes up to
         2250 a second."""
-        sensors, rows = np.asarray(sensors, np.int64), self._row_of[np.asarray(tag_ids, np.int64)]
-        stamps = np.asarray(stamps, np.float64)
-        poses = np.stack([np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(yaw, np.float64)], -1)
-        covariances = np.asarray(covariances, np.float64).reshape(-1, 3, 3)
-        frames = np.array(list(frame_ids), object)
+        tag_ids = np.asarray(tag_ids, np.int64).reshape(-1)
+        rows = np.full(len(tag_ids), -1, np.int64)
+        known = (tag_ids >= 0) & (tag_ids < len(self._row_of))
+        rows[known] = self._row_of[tag_ids[known]]
+        served = rows >= 0
+        problems = [Problem('tag not served', 'tag %d is not one this fusion serves (~tags); ignored' % tag_id)
+                    for tag_id in tag_ids[~served].tolist()]
+        sensors, rows = np.asarray(sensors, np.int64)[served], rows[served]
+        stamps = np.asarray(stamps, np.float64)[served]
+        poses = np.stack([np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(yaw, np.float64)],
+                         -1)[served]
+        covariances = np.asarray(covariances, np.float64).reshape(-1, 3, 3)[served]
+        frames = np.array(list(frame_ids), object)[served]
         # A topic's messages in one batch are taken in turn: each is checked against the one before.
         keys = sensors * len(self.tag_ids) + rows
         order = np.argsort(keys, kind='stable')
         turn = np.empty(len(keys), np.int64)
         turn[order] = _rank_in_runs(keys[order])
-        problems = []
         for k in range(int(turn.max()) + 1 if len(keys) else 0):
             chosen = np.flatnonzero(turn == k)
             problems += self._add_distinct(sensors[chosen], rows[chosen], stamps[chosen], frames[chosen],
@@ -134,20 +154,24 @@ class FusionEngine(object):
         """add_batch for messages of distinct topics."""
         problems = []
 
-        def drop(mask, text):
+        def drop(mask, kind, text):
             for k in np.flatnonzero(mask):
-                problems.append(text(k))
+                problems.append(Problem(kind, text(k)))
             return ~mask
 
         topic = self._topics[sensors]
-        ok = drop(~(stamps > 0), lambda k: '%s: stamp 0 (unset); ignored' % topic[k])
-        last = self._last_stamp[sensors, rows]
-        ok &= drop(ok & (stamps < last), lambda k: '%s tag %d: stamp %.3f older than the previous %.3f; '
-                   'ignored' % (topic[k], self.tag_ids[rows[k]], stamps[k], last[k]))
-        self._last_stamp[sensors[ok], rows[ok]] = stamps[ok]
-        finite = np.isfinite(poses).all(axis=1) & np.isfinite(covariances).all(axis=(1, 2))
-        ok &= drop(ok & ~finite, lambda k: '%s tag %d: pose or covariance not finite; ignored'
+        ok = drop(~(stamps > 0), 'stamp zero', lambda k: '%s: stamp 0 (unset); ignored' % topic[k])
+        ok &= drop(ok & ~np.isfinite(poses).all(axis=1), 'pose not finite', lambda k: '%s tag %d: pose not '
+                   'finite; ignored' % (topic[k], self.tag_ids[rows[k]]))
+        ok &= drop(ok & ~positive_semidefinite_3x3(covariances), 'covariance not PSD', lambda k: '%s tag %d: '
+                   'covariance not finite, symmetric and positive semi-definite; ignored'
                    % (topic[k], self.tag_ids[rows[k]]))
+        ok &= drop(ok & (frames != self.config.world_frame), 'wrong frame', lambda k: '%s tag %d: frame %r is '
+                   'not %r; ignored' % (topic[k], self.tag_ids[rows[k]], frames[k], self.config.world_frame))
+        last = self._last_stamp[sensors, rows]
+        ok &= drop(ok & (stamps < last), 'older stamp', lambda k: '%s tag %d: stamp %.3f older than the previous '
+                   '%.3f; ignored' % (topic[k], self.tag_ids[rows[k]], stamps[k], last[k]))
+        self._last_stamp[sensors[ok], rows[ok]] = stamps[ok]
         differential = self._differential[sensors]
 
         # Differential inputs: the motion since the same topic's previous pose.
@@ -172,8 +196,9 @@ class FusionEngine(object):
         impossible = moved & ((speed > self.max_speed) | (np.abs(velocity[:, 2]) > self.max_turn_rate))
         self.rejected += int(np.sum(impossible))
         for k in np.flatnonzero(impossible):
-            problems.append('%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) since its previous pose; '
-                            'a misread tag? Ignored' % (topic[d[k]], self.tag_ids[dr[k]], speed[k], velocity[k, 2]))
+            problems.append(Problem('implausible motion', '%s tag %d: implausible motion (%.2f m/s, %.1f rad/s) '
+                                    'since its previous pose; a misread tag? Ignored'
+                                    % (topic[d[k]], self.tag_ids[dr[k]], speed[k], velocity[k, 2])))
         use = moved & ~impossible
         # robot_localization's (C_cur + C_prev)·Δt.
         self._queue(stamps[d][use], dr[use], self._group[ds[use]], False, velocity[use],
@@ -181,8 +206,6 @@ class FusionEngine(object):
 
         # Absolute inputs.
         a = ok & ~differential
-        a &= drop(a & (frames != self.config.world_frame), lambda k: '%s tag %d: frame %r is not %r; ignored'
-                  % (topic[k], self.tag_ids[rows[k]], frames[k], self.config.world_frame))
         self._queue(stamps[a], rows[a], self._group[sensors[a]], True, poses[a], covariances[a],
                     np.zeros(int(np.sum(a))))
         return problems
@@ -198,27 +221,32 @@ class FusionEngine(object):
         self._queued.append(entries)
 
     def tick(self, now):
-        """Processes what is due at `now`; returns the Estimates to publish."""
+        """Processes what is due at `now`; returns the Estimates to publish (confirmed tags only)."""
         if self._queued:
             self.pending = np.concatenate([self.pending] + self._queued)
             self._queued = []
         if len(self.pending) and self.pending['time'].min() <= now:
             due_now = self.pending['time'] <= now
             due, self.pending = self.pending[due_now], self.pending[~due_now]
-            self._fuse(due)
+            self._fuse(due, now)
+        unconfirmed = self.initialised & ~self.confirmed & (now - self.started_at > self.confirm_timeout)
+        forgotten = self.initialised & (now - self.last_measurement > self.forget_timeout)
+        if np.any(unconfirmed | forgotten):
+            self._drop(np.flatnonzero(unconfirmed | forgotten))
         going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
             self.frozen |= going_stale
         out = []
-        advanced = self.initialised & (self.filter_time > self.last_output)
+        published = self.initialised & self.confirmed
+        advanced = published & (self.filter_time > self.last_output)
         for row in np.flatnonzero(advanced):
             self.last_output[row] = self.filter_time[row]
             out.append(Estimate(self.tag_ids[row], float(self.filter_time[row]), self.bank.x[row].copy(),
                                 self.bank.P[row].copy(), bool(self.frozen[row])))
         period = self.config.sensor_timeout
         # 0.9: a timer tick that comes a little early still counts as a whole period.
-        due_output = self.initialised & ~advanced & (now - self.last_output >= 0.9 * period)
+        due_output = published & ~advanced & (now - self.last_output >= 0.9 * period)
         # Predictions continue the images' time line; a tag that no camera sees any more (frozen) is
         # held in place at `now`.
         target = np.where(self.frozen, now, self.last_output + period)
@@ -232,11 +260,21 @@ class FusionEngine(object):
                     for row, t, x, P in zip(rows, times, states, covariances)]
         return out
 
-    def _fuse(self, due):
-        """Predicts and corrects the filters with the measurements `due` (pending records)."""
+    def _drop(self, rows):
+        """Tags `rows` are no longer tracked: not published until a new track starts and is confirmed."""
+        self.initialised[rows] = self.confirmed[rows] = self.frozen[rows] = False
+        self.last_output[rows] = self.last_measurement[rows] = self.last_pose_time[rows] = -np.inf
+        self.started_at[rows] = self.candidate_time[rows] = -np.inf
+        self.candidate_count[rows] = 0
+        self.filter_time[rows] = 0.0
+        self._previous_stamp[:, rows] = np.nan      # a differential input starts afresh too
+        self.bank.reset(rows)
+
+    def _fuse(self, due, now):
+        """Predicts and corrects the filters with the measurements `due` (pending records) at tick `now`."""
         # Per tag in time order; equal stamps: velocities first, then the absolute pose, so the pose of
         # an image time is the absolute camera's (robot_localization leaves that order undefined).
-        due = self._start_tags(due[np.lexsort((due['seq'], due['absolute'], due['time'], due['row']))])
+        due = self._start_tags(due[np.lexsort((due['seq'], due['absolute'], due['time'], due['row']))], now)
         if not len(due):
             return
         rank = _rank_in_runs(due['row'])
@@ -307,28 +345,38 @@ class FusionEngine(object):
         return full[:, [POSE.index(i) for i in indices]], R + q[None] * dt[:, None, None]
 
     def _plausible(self, rows, indices, z, times):
-        """Which absolute poses are within reach of their tag's prediction; a tag whose poses were
-        rejected RESTART_AFTER times in a row starts again at this one."""
+        """Which absolute poses are within reach of their tag's prediction (a kept pose of a later
+        image confirms a tentative track); a tag whose poses were rejected RESTART_AFTER times in a
+        row, each within reach of the one before, starts again at this one."""
         if X not in indices or Y not in indices:
             return np.ones(len(rows), bool)
         x = self.bank.x[rows]
-        distance = np.hypot(z[:, indices.index(X)] - x[:, X], z[:, indices.index(Y)] - x[:, Y])
+        xy = z[:, [indices.index(X), indices.index(Y)]]
+        distance = np.hypot(xy[:, 0] - x[:, X], xy[:, 1] - x[:, Y])
         reach = self.jump_distance + self.max_speed * np.maximum(times - self.last_pose_time[rows], 0.0)
         keep = distance <= reach
+        self.confirmed[rows[keep & (times > self.last_pose_time[rows])]] = True
         self.rejected += int(np.sum(~keep))
-        self.rejected_in_a_row[rows] = np.where(keep, 0, self.rejected_in_a_row[rows] + 1)
-        restart = ~keep & (self.rejected_in_a_row[rows] >= RESTART_AFTER)
+        from_candidate = np.hypot(*(xy - self.candidate[rows]).T)
+        agrees = from_candidate <= self.jump_distance + self.max_speed * np.maximum(
+            times - self.candidate_time[rows], 0.0)
+        self.candidate_count[rows] = np.where(keep, 0, np.where(agrees, self.candidate_count[rows] + 1, 1))
+        rejected = rows[~keep]
+        self.candidate[rejected], self.candidate_time[rejected] = xy[~keep], times[~keep]
+        restart = ~keep & (self.candidate_count[rows] >= RESTART_AFTER)
         if np.any(restart):
             rows_restart = rows[restart]
             self.bank.initialise(rows_restart, z[restart][:, [indices.index(i) for i in POSE]],
                                  np.tile(np.eye(3) * 1e-6, (len(rows_restart), 1, 1)))
-            self.rejected_in_a_row[rows_restart] = 0
+            self.candidate_count[rows_restart] = 0
+            self.confirmed[rows_restart] = True       # RESTART_AFTER poses agreeing confirm it
             self.last_pose_time[rows_restart] = times[restart]
         return keep
 
-    def _start_tags(self, due):
+    def _start_tags(self, due, now):
         """`due` (sorted by tag) without what comes before each new tag's first absolute pose, that
-        pose starting the tag (earlier differential measurements carry no position)."""
+        pose starting the tag as a tentative track at tick `now` (earlier differential measurements
+        carry no position)."""
         new = ~self.initialised[due['row']]
         if not np.any(new):
             return due
@@ -343,5 +391,6 @@ class FusionEngine(object):
                 continue
             self.bank.initialise([row], entry['z'][None], entry['R'][None])
             self.initialised[row] = True
+            self.started_at[row] = now
             self.filter_time[row] = self.last_measurement[row] = self.last_pose_time[row] = entry['time']
         return due[keep]

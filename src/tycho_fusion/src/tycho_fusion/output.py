@@ -1,8 +1,14 @@
-"""The fused estimate as robot_localization publishes it: pose and twist covariances (6 × 6, x y z
-roll pitch yaw), z, roll and pitch held at 0 with two_d_mode's variance."""
-import numpy as np
+"""The fused estimates as robot_localization publishes them: nav_msgs/Odometry with pose and twist
+covariances (6 × 6, x y z roll pitch yaw), z, roll and pitch held at 0 with two_d_mode's variance, and
+the matching TF."""
+import warnings
 
-from tycho_fusion.filter import N, POSE, VELOCITY
+import numpy as np
+from nav_msgs.msg import Odometry
+from tf2_msgs.msg import TFMessage
+
+from tycho_fusion.filter import N, POSE, VELOCITY, X, Y, YAW
+from tycho_fusion.wire import odometry_bytes_batch, subscriber_count, transforms_bytes, write_to_subscribers
 
 TWO_D_VARIANCE = 1e-6
 _SIX = (0, 1, 5)          # where x, y, yaw (and vx, vy, vyaw) sit in a 6 × 6 covariance
@@ -40,3 +46,46 @@ def odometry_bodies(states, covariances):
     body[:, 43], body[:, 44], body[:, 48] = states[:, VELOCITY[0]], states[:, VELOCITY[1]], states[:, VELOCITY[2]]
     body[:, 49:85] = _flat_block(_TWIST_MAP, covariances)
     return body
+
+
+def split_stamps(stamps):
+    """[(secs, nsecs)] of times in seconds, to the nanosecond nearest to each float."""
+    stamps = np.asarray(stamps, np.float64)
+    secs = np.floor(stamps)
+    nsecs = np.rint((stamps - secs) * 1e9).astype(np.int64)   # the difference is exact: no precision lost
+    carry = nsecs >= 1000000000
+    return list(zip((secs.astype(np.int64) + carry).tolist(), np.where(carry, nsecs - 1000000000, nsecs).tolist()))
+
+
+class FusedPublisher(object):
+    """Publishes a tick's Estimates: /epuck_<j>/odometry/filtered for each tag that has a subscriber,
+    and one /tf message with all of them, through the fast path (tycho_fusion.wire)."""
+
+    def __init__(self, rospy, config, tags):
+        self.config = config
+        with warnings.catch_warnings():
+            # queue_size None: the messages are written by this node itself, synchronously, without
+            # blocking (rospy warns that None is synchronous).
+            warnings.simplefilter('ignore', SyntaxWarning)
+            self.odometry = {j: rospy.Publisher('/epuck_%d/odometry/filtered' % j, Odometry, queue_size=None)
+                             for j in tags}
+            self.tf = rospy.Publisher('/tf', TFMessage, queue_size=None) if config.publish_tf else None
+        self.missed = 0     # messages a subscriber could not take (its socket full)
+
+    def publish(self, estimates):
+        if not estimates:
+            return
+        stamps = split_stamps([e.stamp for e in estimates])
+        children = ['%s_%d' % (self.config.base_link_prefix, e.tag_id) for e in estimates]
+        wanted = [k for k, e in enumerate(estimates) if subscriber_count(self.odometry[e.tag_id])]
+        if wanted:
+            bodies = odometry_bodies([estimates[k].state for k in wanted],
+                                     np.array([estimates[k].covariance for k in wanted]))
+            messages = odometry_bytes_batch([stamps[k] + (self.config.world_frame, children[k]) for k in wanted],
+                                            bodies)
+            for k, data in zip(wanted, messages):
+                self.missed += write_to_subscribers(self.odometry[estimates[k].tag_id], data)
+        if self.tf is not None and subscriber_count(self.tf):
+            self.missed += write_to_subscribers(self.tf, transforms_bytes(
+                [stamp + (self.config.world_frame, child, e.state[X], e.state[Y], e.state[YAW])
+                 for stamp, child, e in zip(stamps, children, estimates)]))

@@ -1,0 +1,71 @@
+"""What the fusion takes from the cameras: each transformer's frames (tycho_msgs/TagPoses, one per
+image, every tag it saw) and view outline (geometry_msgs/PolygonStamped), checked, as arrays for the
+engine. The engine itself refuses unserved tags, poses that are not finite, covariances that are not
+positive semi-definite, wrong frames and stamps older than a topic's previous one."""
+import collections
+
+import numpy as np
+
+from tycho_common.checks import Problem
+from tycho_common.geometry import convex_polygon, inside_convex
+
+VIEW_MARGIN = 0.10   # m a pose may lie outside its camera's view: half a marker, and calibration error
+
+Measurements = collections.namedtuple('Measurements', 'sensors tag_ids stamps frame_ids x y yaw covariances')
+Measurements.__doc__ = """Poses for FusionEngine.add_batch, k of each (covariances (k, 3, 3))."""
+
+
+class CameraViews(object):
+    """The latest valid view outline of each sensor (camera)."""
+
+    def __init__(self, sensor_count, world_frame, margin=VIEW_MARGIN):
+        self.polygons = [None] * sensor_count
+        self.world_frame, self.margin = world_frame, margin
+
+    def update(self, sensor, msg, what):
+        """Takes a PolygonStamped as sensor's view; a Problem if it is not a usable outline."""
+        polygon = np.array([[p.x, p.y] for p in msg.polygon.points], np.float64).reshape(-1, 2)
+        if msg.header.frame_id != self.world_frame:
+            return Problem('view frame', '%s: view in frame %r, not %r; ignored' % (what, msg.header.frame_id,
+                                                                                   self.world_frame))
+        if not convex_polygon(polygon):
+            return Problem('view shape', '%s: view is not a finite convex polygon of 3 or more vertices; ignored'
+                           % what)
+        self.polygons[sensor] = polygon
+        return None
+
+    def inside(self, sensor, xy):
+        """(k,) bool: which points lie in the sensor's view (with the margin); in any known view when
+        the sensor's own is not known yet; all of them while no view is known at all."""
+        own = self.polygons[sensor]
+        known = [own] if own is not None else [p for p in self.polygons if p is not None]
+        if not known:
+            return np.ones(len(xy), bool)
+        return np.any([inside_convex(xy, polygon, self.margin) for polygon in known], axis=0)
+
+
+def frame_measurements(sensor, msg, now, stamp_check, views, what):
+    """(Measurements or None, [Problem]) of one TagPoses message from `sensor` received at `now`: the
+    whole frame is refused for a bad stamp, each pose outside the camera's view."""
+    stamp = msg.header.stamp
+    problem = stamp_check.problem(stamp.secs, stamp.nsecs, now, what)
+    if problem:
+        return None, [problem]
+    k = len(msg.tags)
+    tag_ids = np.fromiter((t.id for t in msg.tags), np.int64, k)
+    values = np.array([(t.x, t.y, t.yaw) for t in msg.tags], np.float64).reshape(k, 3)
+    covariances = np.array([t.covariance for t in msg.tags], np.float64).reshape(k, 3, 3)
+    inside = views.inside(sensor, values[:, :2])
+    problems = [Problem('outside the view', '%s: tag %d at (%.3f, %.3f) m lies outside the camera\'s view; '
+                        'ignored' % (what, tag_ids[j], values[j, 0], values[j, 1]))
+                for j in np.flatnonzero(~inside)]
+    values, tag_ids, covariances = values[inside], tag_ids[inside], covariances[inside]
+    k = len(tag_ids)
+    return Measurements(np.full(k, sensor, np.int64), tag_ids, np.full(k, stamp.to_sec()),
+                        [msg.header.frame_id] * k, values[:, 0], values[:, 1], values[:, 2], covariances), problems
+
+
+def joined(measurements):
+    """One Measurements of several."""
+    return Measurements(*[np.concatenate(parts) if not isinstance(parts[0], list) else sum(parts, [])
+                          for parts in zip(*measurements)])

@@ -16,8 +16,9 @@ ENCODINGS = ('mono8', 'bgr8', 'rgb8', 'bgra8', 'mono16', 'bayer_rggb8', '32FC1',
 def fuzz_stamp(rng, now):
     """(secs, nsecs): mostly broken (unset, unnormalised, far ahead or behind), sometimes now."""
     secs = int(now)
-    return [(0, 0), (secs, UINT32_MAX), (UINT32_MAX, UINT32_MAX), (secs + DAY, 0), (YEAR_2100, 0), (secs - DAY, 0),
-            (secs, int(rng.integers(0, 10 ** 9))), (secs + 1, 0), (1, 0)][int(rng.integers(0, 9))]
+    stamp = [(0, 0), (secs, UINT32_MAX), (UINT32_MAX, UINT32_MAX), (secs + DAY, 0), (YEAR_2100, 0), (secs - DAY, 0),
+             (secs, int(rng.integers(0, 10 ** 9))), (secs + 1, 0), (1, 0)][int(rng.integers(0, 9))]
+    return tuple(min(max(v, 0), UINT32_MAX) for v in stamp)
 
 
 def fuzz_positions_data(rng, now, width=1620, height=1220):
@@ -116,7 +117,7 @@ def fuzz_image(rng, now, noise_every=5):
         return msg
     msg.encoding = ENCODINGS[int(rng.integers(0, len(ENCODINGS)))]
     msg.width, msg.height = [(0, 480), (640, 0), (64, 48), (1 << 31, 2), (3, 1 << 20), (64, 48)][int(rng.integers(0, 6))]
-    msg.step = int(rng.choice([0, msg.width, msg.width * 3, msg.width * 4 + 1, UINT32_MAX]))
+    msg.step = min(int(rng.choice([0, msg.width, msg.width * 3, msg.width * 4 + 1, UINT32_MAX])), UINT32_MAX)
     size = int(rng.choice([0, 100, 64 * 48, 64 * 48 * 3, 640 * 480]))
     msg.data = bytes(size)
     return msg

@@ -9,29 +9,10 @@ import pytest
 from tycho_common.probe import TopicRecorder
 from tycho_tracker import aruco
 from tycho_tracker.positions import frame_of_message
+from ros_helpers import EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, image_message, wait_for_subscribers
 
 pytestmark = pytest.mark.integration
 HERE = os.path.dirname(os.path.abspath(__file__))
-EXAMPLE_CALIBRATION = 'x_offset: -800.0\ny_offset: 600.0\nangular_offset: 0.1\nscale_factor: 0.002\n'
-EXAMPLE_MESSAGE = [7, 810, 590, 830, 591, 830, 611, 809, 610]
-
-
-def wait_for_subscribers(publisher, timeout=30.0):
-    deadline = time.time() + timeout
-    while publisher.get_num_connections() == 0:
-        assert time.time() < deadline, 'nobody subscribed to %s' % publisher.resolved_name
-        time.sleep(0.1)
-
-
-def image_message(ros, encoding, array, data=None):
-    from sensor_msgs.msg import Image
-    msg = Image()
-    msg.header.stamp = ros.Time.now()
-    msg.height, msg.width = array.shape[:2]
-    msg.encoding = encoding
-    msg.step = array.strides[0]
-    msg.data = array.tobytes() if data is None else data
-    return msg
 
 
 def test_nodes_survive_bad_input(ros, launch, tmp_path):

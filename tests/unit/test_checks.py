@@ -60,3 +60,24 @@ def test_points_inside_a_convex_view_with_a_margin(turning):
     assert convex_polygon(square)
     assert not convex_polygon(square[:2]) and not convex_polygon([[0, 0], [1, 1], [2, 2]])
     assert not convex_polygon([[0, 0], [2, 0], [1, 0.2], [2, 1], [0, 1]]) and not convex_polygon([[0, 0], [1, np.inf], [1, 0]])
+
+
+def test_a_topic_keeps_its_publisher_while_it_is_connected():
+    from std_msgs.msg import Bool
+    from tycho_common.checks import SourceLock
+    lock = SourceLock()
+    connected = {'/camera_0/tracker', '/play_1234'}
+
+    def msg(publisher):
+        m = Bool()
+        m._connection_header = {'callerid': publisher}
+        return m
+    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is None
+    problem = lock.problem('positions', msg('/play_1234'), 'transformer: positions', lambda: connected)
+    assert problem.kind == 'second publisher' and '/play_1234' in problem.text and '/camera_0/tracker' in problem.text
+    assert lock.problem('images', msg('/play_1234'), 'x', lambda: connected) is None   # another topic
+    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is None
+    connected.discard('/camera_0/tracker')                                              # the tracker is gone
+    assert lock.problem('positions', msg('/play_1234'), 'x', lambda: connected) is None
+    connected.add('/camera_0/tracker')                                                  # back: now the second
+    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is not None

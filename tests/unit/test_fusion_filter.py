@@ -27,7 +27,8 @@ CAM0, CAM1, CAM2 = 0, 1, 2
 
 
 def engine(**changes):
-    return FusionEngine(fusion_config(dict(UKF_TYCHO, **changes)), [7])
+    # The spec's test vectors move at 0.5 m/s: above the default max_speed, an e-puck's 0.2.
+    return FusionEngine(fusion_config(dict(UKF_TYCHO, **changes)), [7], max_speed=0.5)
 
 
 def cov(variance):

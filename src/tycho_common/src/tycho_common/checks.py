@@ -40,8 +40,9 @@ def image_problem(msg, what):
 
 #: How far a stamp may be from the receiving node's clock; one definition for every node.
 STAMP_PARAMS = (
-    Param('max_stamp_future', 0.5, float, 's a stamp may be ahead of this node\'s clock (clock offset '
-          'between machines); later ones are refused', non_negative),
+    Param('max_stamp_future', 0.1, float, 's a stamp may be ahead of this node\'s clock (clock offset '
+          'between machines); later ones are refused: a stamp from the future would claim time to move',
+          non_negative),
     Param('max_stamp_age', 5.0, float, 's a stamp may be behind this node\'s clock (camera and processing '
           'latency); older ones are refused', non_negative),
 )
@@ -99,3 +100,32 @@ def positive_semidefinite_3x3(covariances):
     return (finite & symmetric & (np.minimum(np.minimum(d0, d1), d2) >= -tolerance)
             & (np.minimum(np.minimum(m01, m02), m12) >= -tolerance * scale)
             & (det >= -tolerance * scale * scale))
+
+
+class SourceLock(object):
+    """One publisher per input topic: a camera's images come from its driver, its positions from its
+    tracker, its tag poses from its transformer. Messages from a second publisher on the same topic
+    (a bag replayed onto the live system, a test script, a second node started by mistake) are refused
+    for as long as the first is connected; once it is gone the topic goes over to the next one (a
+    restarted node keeps its name, so it stays the same publisher)."""
+
+    def __init__(self):
+        self.sources = {}     # key → the publisher (caller id) whose messages are taken
+
+    def problem(self, key, msg, what, connected):
+        """None when `msg` (a received rospy message) comes from the publisher of topic `key`; else the
+        Problem of refusing it. connected(): the caller ids now connected to that topic's subscriber
+        (connected_publishers)."""
+        publisher = getattr(msg, '_connection_header', {}).get('callerid', '')
+        source = self.sources.get(key)
+        if source is None or source == publisher or source not in connected():
+            self.sources[key] = publisher
+            return None
+        return Problem('second publisher', '%s: refused a message from %s: %s publishes this topic (a second '
+                       'publisher: a bag played onto the live system? a second node?)' % (what, publisher, source))
+
+
+def connected_publishers(subscriber):
+    """Caller ids of the publishers a rospy Subscriber is connected to (rospy keeps them on its
+    transports, from each connection's header)."""
+    return {getattr(connection, 'callerid_pub', None) for connection in subscriber.impl.connections}

@@ -83,3 +83,34 @@ class TopicRecorder(object):
         for subscriber in self.subscribers:
             subscriber.unregister()
         return self.snapshot()
+
+
+class SimClock(object):
+    """The /clock of a run on simulated time, for waiting in simulated seconds (a slower machine runs
+    the simulation slower; waiting wall seconds would then see less of it)."""
+
+    def __init__(self, rospy):
+        from rosgraph_msgs.msg import Clock
+        self.time = 0.0
+        self.subscriber = rospy.Subscriber('/clock', Clock, self._tick, queue_size=10)
+
+    def _tick(self, msg):
+        self.time = msg.clock.to_sec()
+
+    def now(self):
+        return self.time
+
+    def wait_until(self, sim_time, timeout):
+        """Until /clock reaches `sim_time` (AssertionError after `timeout` wall seconds)."""
+        deadline = time.time() + timeout
+        while self.time < sim_time:
+            if time.time() > deadline:
+                raise AssertionError('simulated time %.1f s not reached in %g s (at %.1f s)'
+                                     % (sim_time, timeout, self.time))
+            time.sleep(0.02)
+
+    def sleep(self, seconds, timeout):
+        self.wait_until(self.time + seconds, timeout)
+
+    def stop(self):
+        self.subscriber.unregister()

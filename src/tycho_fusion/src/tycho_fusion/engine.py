@@ -20,8 +20,9 @@ Departures (all documented in the package README):
   off in this configuration): an absolute pose farther from the prediction than jump_distance +
   max_speed × (time since the tag's last accepted pose) — a misread tag ID that puts a tag on
   another robot — and a differential velocity above max_speed or max_turn_rate. After
-  RESTART_AFTER such poses in a row that agree with each other (the robot really is elsewhere,
-  not random input) the tag starts again at the newest one;
+  RESTART_AFTER such poses in a row that agree with each other, each within RESTART_GAP of the one
+  before (the robot really is elsewhere: a camera's stream, not stray input), the tag starts again
+  at the newest one;
 - a tag starts at its first absolute measurement (robot_localization would start a tag first seen
   by a differential camera at the origin), as a tentative track that is not published: an absolute
   pose of a later image within reach confirms it; without one within `confirm_timeout` the track is
@@ -45,10 +46,11 @@ from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterB
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
-# Rejection of impossible measurements (a misread tag ID puts a tag on another robot). Loose enough for
-# the spec's test vectors (a 3 cm step, 0.5 m/s); a lab with slower robots may tighten them.
+RESTART_GAP = 0.5          # s: the most time between two of them (a camera's stream, not stray input)
+# Rejection of impossible measurements (a misread tag ID puts a tag on another robot); the spec's
+# test vectors (a 0.5 m/s motion) need max_speed 0.5.
 JUMP_DISTANCE = 0.05       # m
-MAX_SPEED = 0.5            # m/s (an e-puck's top speed is 0.13)
+MAX_SPEED = 0.2            # m/s (an e-puck's top speed is 0.13)
 MAX_TURN_RATE = 10.0       # rad/s
 CONFIRM_TIMEOUT = 0.5      # s a new track may wait for the pose that confirms it
 FORGET_TIMEOUT = 10.0      # s without a measurement after which a tag is no longer published
@@ -358,8 +360,8 @@ class FusionEngine(object):
         self.confirmed[rows[keep & (times > self.last_pose_time[rows])]] = True
         self.rejected += int(np.sum(~keep))
         from_candidate = np.hypot(*(xy - self.candidate[rows]).T)
-        agrees = from_candidate <= self.jump_distance + self.max_speed * np.maximum(
-            times - self.candidate_time[rows], 0.0)
+        gap = times - self.candidate_time[rows]
+        agrees = (gap >= 0) & (gap <= RESTART_GAP) & (from_candidate <= self.jump_distance + self.max_speed * gap)
         self.candidate_count[rows] = np.where(keep, 0, np.where(agrees, self.candidate_count[rows] + 1, 1))
         rejected = rows[~keep]
         self.candidate[rejected], self.candidate_time[rejected] = xy[~keep], times[~keep]

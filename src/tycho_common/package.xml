@@ -9,4 +9,6 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>tycho_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 </package>

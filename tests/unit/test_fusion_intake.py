@@ -1,0 +1,61 @@
+"""What the fusion takes from a camera frame: stamps checked against the clock, poses outside the
+camera's view refused, views checked."""
+import math
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point32, PolygonStamped
+
+from tycho_common.checks import StampCheck
+from tycho_common.odometry import tag_poses_message
+from tycho_fusion.intake import CameraViews, frame_measurements, joined
+
+COVARIANCE = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
+STAMPS = StampCheck(max_future=0.1, max_age=5.0)
+
+
+def view(points, frame='odom'):
+    msg = PolygonStamped()
+    msg.header.frame_id = frame
+    msg.polygon.points = [Point32(x, y, 0.0) for x, y in points]
+    return msg
+
+
+def test_views_are_checked_and_poses_outside_their_camera_refused():
+    views = CameraViews(3, 'odom', margin=0.1)
+    assert views.inside(0, [[20532.0, -22224.0]]).tolist() == [True]        # no view known yet
+    assert views.update(0, view([(0, 0), (1, 0), (1, 1), (0, 1)], frame='map'), 'v').kind == 'view frame'
+    assert views.update(0, view([(0, 0), (1, 0)]), 'v').kind == 'view shape'
+    assert views.update(0, view([(0, 0), (1, 0), (math.nan, 1)]), 'v').kind == 'view shape'
+    assert views.update(0, view([(0, 0), (1, 0), (1, 1), (0, 1)]), 'v') is None
+    assert views.update(1, view([(2, 0), (3, 0), (3, 1), (2, 1)]), 'v') is None
+    points = [[0.5, 0.5], [1.05, 0.5], [2.5, 0.5], [20532.0, -22224.0]]
+    assert views.inside(0, points).tolist() == [True, True, False, False]
+    assert views.inside(1, points).tolist() == [False, False, True, False]
+    assert views.inside(2, points).tolist() == [True, True, True, False]    # its own unknown: any known
+
+
+def test_a_frame_becomes_measurements_of_its_tags_in_view():
+    views = CameraViews(3, 'odom')
+    views.update(2, view([(-1, -1), (1, -1), (1, 1), (-1, 1)]), 'v')
+    msg = tag_poses_message(rospy.Time(100, 500000000), 'odom', [(3, 0.1, 0.2, 0.3), (9, 5.0, 0.0, 0.0)], COVARIANCE)
+    frame, problems = frame_measurements(2, msg, 100.6, STAMPS, views, 'fusion: /camera_2/tag_poses')
+    assert frame.tag_ids.tolist() == [3] and frame.sensors.tolist() == [2] and frame.stamps.tolist() == [100.5]
+    assert (frame.x[0], frame.y[0], frame.yaw[0]) == (0.1, 0.2, 0.3) and frame.frame_ids == ['odom']
+    assert np.allclose(frame.covariances[0], np.eye(3) * 1e-6)
+    assert [p.kind for p in problems] == ['outside the view'] and 'tag 9 at (5.000, 0.000)' in problems[0].text
+    both = joined([frame, frame])
+    assert both.tag_ids.tolist() == [3, 3] and both.frame_ids == ['odom', 'odom']
+    empty, problems = frame_measurements(2, tag_poses_message(rospy.Time(100), 'odom', [], COVARIANCE), 100.0, STAMPS,
+                                         views, 'x')
+    assert len(empty.tag_ids) == 0 and problems == []
+
+
+def test_a_frame_with_a_bad_stamp_is_refused_whole():
+    views = CameraViews(1, 'odom')
+    for secs, nsecs in ((0, 0), (100 + 86400, 0), (10, 0)):
+        stamp = rospy.Time()
+        stamp.secs, stamp.nsecs = secs, nsecs
+        frame, problems = frame_measurements(0, tag_poses_message(stamp, 'odom', [(3, 0, 0, 0)], COVARIANCE), 100.0,
+                                             STAMPS, views, 'x')
+        assert frame is None and len(problems) == 1

@@ -15,17 +15,36 @@ import numpy as np
 from tycho_common.checks import Problem
 from tycho_common.params import Param
 from tycho_tracker.positions import usable_markers
+from tycho_transformer.confirmation import marker_checks
 
 Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
 Calibration.__doc__ = """Transformer calibration: x_offset, y_offset (px, x-negated image frame),
 angular_offset (rad), scale_factor (m/px at tag height)."""
 CALIBRATION_KEYS = Calibration._fields
 
-#: Pose covariance of every measurement (6 × 6 row-major, x y z roll pitch yaw): the original's 1e-6
-#: on x, y and yaw, zero elsewhere.
-POSE_COVARIANCE = tuple(1e-6 if i in (0, 7, 35) else 0.0 for i in range(36))
-#: The same as the 3 × 3 covariance of (x, y, yaw), row-major (tycho_msgs/TagPose).
-PLANAR_COVARIANCE = tuple(POSE_COVARIANCE[6 * a + b] for a in (0, 1, 5) for b in (0, 1, 5))
+CORNER_SIGMA = 0.15   # px: standard deviation of an edge-fitted corner on the simulated default preset
+
+
+def measurement_covariance(calibration, marker_size, yaw_estimate, corner_sigma=CORNER_SIGMA):
+    """Covariance (9 numbers: row-major 3 × 3 of x, y, yaw) of one tag pose from this camera, for
+    corners with independent errors of `corner_sigma` px: the centre is the mean of four corners;
+    the yaw is the direction of one edge (top_edge) or the mean of four (square_fit), over a side of
+    marker_size / scale_factor px. A camera with smaller pixels measures better, and says so."""
+    position = (corner_sigma * calibration.scale_factor / 2.0) ** 2
+    side = marker_size / calibration.scale_factor
+    yaw = (math.sqrt(2.0) * corner_sigma / side) ** 2 / (4.0 if yaw_estimate == 'square_fit' else 1.0)
+    return (position, 0.0, 0.0, 0.0, position, 0.0, 0.0, 0.0, yaw)
+
+
+def pose_covariance(planar):
+    """The 6 × 6 pose covariance (36 numbers, x y z roll pitch yaw) of a 3 × 3 one of (x, y, yaw); z,
+    roll and pitch 0, as the original."""
+    out = [0.0] * 36
+    for a, i in enumerate((0, 1, 5)):
+        for b, j in enumerate((0, 1, 5)):
+            out[6 * i + j] = planar[3 * a + b]
+    return tuple(out)
+
 
 #: Which tracker topic the transformer and the calibrator read; one definition for both nodes.
 SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read tracker/positions_subpixel '
@@ -60,13 +79,19 @@ def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
             for i, (x, y), yaw in zip(ids, centres, yaws)]
 
 
-def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='top_edge'):
+def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='top_edge', tag_size=None):
     """(poses, problems) of a decoded positions frame from an image of `image_size` (width, height):
-    one pose per tag ID seen once whose marker is a plausible square inside the image; problems:
-    tycho_common.checks.Problem for every marker dropped. An ID detected twice in one frame is
-    dropped: at least one of the two is another tag misread, and nothing tells which (the original
-    kept the last, which could put a robot on its neighbour)."""
+    one pose per tag ID seen once whose marker is a plausible square inside the image — and, with
+    `tag_size` (marker side m, tolerance), of a tag's size and not inside another marker
+    (tycho_transformer.confirmation.marker_checks); problems: tycho_common.checks.Problem for every
+    marker dropped. An ID detected twice in one frame is dropped: at least one of the two is another
+    tag misread, and nothing tells which (the original kept the last, which could put a robot on its
+    neighbour)."""
     frame, problems = usable_markers(frame, *image_size)
+    if tag_size is not None:
+        keep, not_tags = marker_checks(frame.ids, arena_from_pixels(frame.corners, calibration), *tag_size)
+        problems += not_tags
+        frame = frame._replace(ids=frame.ids[keep], corners=frame.corners[keep])
     ids = frame.ids.tolist()
     keep = []
     for index, tag_id in enumerate(ids):

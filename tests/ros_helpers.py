@@ -44,3 +44,41 @@ def log_lines(path, start=0):
     """The lines of a launch log from line `start` on."""
     with open(path, errors='replace') as stream:
         return stream.read().splitlines()[start:]
+
+
+def position(msg):
+    return msg.header.stamp.to_sec(), msg.pose.pose.position.x, msg.pose.pose.position.y
+
+
+def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, **args):
+    """Runs multi_camera.launch camera:=sim fusion:=builtin with `args` for `seconds` of simulated time
+    (the arena at `speed`); returns (truth {stamp: {id: (x, y)}}, camera poses {camera: {id: [(t, x, y)]}},
+    fused {id: [(t, x, y)]}, tracker detections {camera: [(t, [ids])]})."""
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import UInt32MultiArray
+    from tycho_common.probe import SimClock, TopicRecorder
+    from tycho_tracker.positions import frame_of_message
+    odometry = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(robots)}
+    odometry.update({'/camera_%d/epuck_%d/odom' % (i, j): Odometry for i in range(3) for j in range(50)})
+    odometry.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
+    poses = TopicRecorder(ros, odometry, keep=position)
+    detections = TopicRecorder(ros, {'/camera_%d/tracker/positions_subpixel' % i: UInt32MultiArray for i in range(3)},
+                               keep=lambda m: (m.data[0] + m.data[1] * 1e-9, frame_of_message(m).ids.tolist()))
+    clock = SimClock(ros)
+    try:
+        launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=robots,
+                     calibration_dir=calibration_dir, use_sim_time='true', real_time_factor=speed,
+                     last_tag=49, **args)
+        poses.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(robots)), 120,
+                         'fused output for every robot')
+        clock.sleep(seconds, timeout=seconds / speed * 3 + 60)
+        recorded, raw = poses.stop(), detections.stop()
+    finally:
+        clock.stop()
+    truth = {}
+    for j in range(robots):
+        for t, x, y in recorded['/sim/epuck_%d/ground_truth' % j]:
+            truth.setdefault(round(t, 6), {})[j] = (x, y)
+    cameras = {i: {j: recorded['/camera_%d/epuck_%d/odom' % (i, j)] for j in range(50)} for i in range(3)}
+    fused = {j: recorded['/epuck_%d/odometry/filtered' % j] for j in range(50)}
+    return truth, cameras, fused, {i: raw['/camera_%d/tracker/positions_subpixel' % i] for i in range(3)}

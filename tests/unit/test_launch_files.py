@@ -15,22 +15,28 @@ def load(launch_file, **args):
                                                 verbose=False)
 
 
-def ukf_keys():
-    with open(os.path.join(LAUNCHERS, 'config', 'ukf_tycho.yaml')) as stream:
+def ukf_keys(name='ukf_tycho.yaml'):
+    with open(os.path.join(LAUNCHERS, 'config', name)) as stream:
         return yaml.safe_load(stream)
 
 
-def test_fifty_robot_localization_nodes_with_their_parameters_and_remaps():
-    config = load('multi_camera.launch', camera='sim')
+def robot_localization_params(config, j):
+    prefix = '/epuck_%d/ukf_se/' % j
+    return {k[len(prefix):]: p.value for k, p in config.params.items() if k.startswith(prefix)}
+
+
+@pytest.mark.parametrize('name', ['ukf_tycho_absolute.yaml', 'ukf_tycho.yaml'])
+def test_fifty_robot_localization_nodes_with_their_parameters_and_remaps(name):
+    args = {} if name == 'ukf_tycho_absolute.yaml' else {'ukf_config': os.path.join(LAUNCHERS, 'config', name)}
+    config = load('multi_camera.launch', camera='sim', **args)    # the default: ukf_tycho_absolute.yaml
     ukf = [n for n in config.nodes if n.type == 'ukf_localization_node']
     assert len(ukf) == 50
-    expected = ukf_keys()
+    expected = ukf_keys(name)
     for j in range(50):
         (node,) = [n for n in ukf if n.namespace == '/epuck_%d/' % j]
         assert (node.package, node.name) == ('robot_localization', 'ukf_se')
         assert set(map(tuple, node.remap_args)) == {('camera_%d/odom' % i, '/camera_%d/epuck_%d/odom' % (i, j)) for i in range(3)}
-        prefix = '/epuck_%d/ukf_se/' % j
-        params = {k[len(prefix):]: p.value for k, p in config.params.items() if k.startswith(prefix)}
+        params = robot_localization_params(config, j)
         assert params.pop('base_link_frame') == 'base_link_%d' % j
         assert params == {k: v for k, v in expected.items() if k != 'base_link_frame'}
         assert '/epuck_%d/ukf_se/' % j in config.clear_params
@@ -48,6 +54,27 @@ def test_ukf_yaml_has_every_key_of_the_original():
     assert keys['initial_estimate_covariance'][16] == pytest.approx(1e-9)
     assert (keys['alpha'], keys['kappa'], keys['beta']) == (0.001, 0, 2)
     assert keys['acceleration_limits'] == [1.3, 0.0, 0.0, 0.0, 0.0, 3.4]
+
+
+def test_the_default_robot_localization_configuration_changes_what_its_comments_explain_and_nothing_else():
+    config = load('multi_camera.launch', camera='sim', first_tag=4, last_tag=4)
+    params, original = robot_localization_params(config, 4), ukf_keys()
+    changed = {k: v for k, v in params.items() if original.get(k) != v and k != 'base_link_frame'}
+    assert changed == {
+        # Every camera absolute: no dead reckoning from differences when camera 2 is lost (Q3 flip, NaN).
+        'odom0_differential': False, 'odom1_differential': False,
+        # Mahalanobis gates (none by default): a pose ~16 cm off the prediction is rejected.
+        'odom0_pose_rejection_threshold': 5.0, 'odom1_pose_rejection_threshold': 5.0,
+        'odom2_pose_rejection_threshold': 5.0,
+        # A queue of more than one image per camera topic.
+        'odom0_queue_size': 5, 'odom1_queue_size': 5, 'odom2_queue_size': 5,
+        # No jump to "now" between late images (the lag regime).
+        'sensor_timeout': 0.25}
+    assert not set(original) - set(params)
+    text = open(os.path.join(LAUNCHERS, 'config', 'ukf_tycho_absolute.yaml')).read()
+    assert text.count('# CHANGED') == 4
+    for reason in ('quirk Q3', 'pose trails the truth by the latency', 'Mahalanobis', 'drops'):
+        assert reason in text
 
 
 def test_builtin_fusion_replaces_them_with_one_node():

@@ -70,3 +70,31 @@ def test_same_seed_same_frames():
         arena.step(0.5)
     for fa, fb in zip(a.render(), b.render()):
         assert np.array_equal(fa, fb)
+
+
+def test_misreads_on_purpose_show_in_one_camera_only():
+    from tycho_sim.misreads import decoys, misread_rng
+    arena = Arena(scenario='robots', robot_ids=range(10), seed=3, realism='clean')
+    with open(PIPELINE_DETECTOR) as stream:
+        tracker = MarkerTracker.from_config(yaml.safe_load(stream))
+    camera, renderer = arena.cameras[2], arena.renderers[2]
+    truths = {t.tag_id: t for t in arena.ground_truth()}
+
+    def detections(extra):
+        ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, extra), cv2.COLOR_BGR2GRAY))
+        return {int(i): c.mean(axis=0) for i, c in zip(ids, corners)}
+    plain = detections([])
+    assert set(plain) == set(range(10))
+    (wrong,) = decoys(arena.scene, camera, misread_rng(0, 2, 5), wrong_id_rate=1.0, far_jump_rate=0.0)
+    seen = detections([wrong])
+    (covered,) = set(plain) - set(seen)                      # a robot's tag now reads as another ID
+    (new_id,) = set(seen) - set(plain) or {wrong.tags[0].tag_id}
+    assert new_id == wrong.tags[0].tag_id != covered
+    assert np.hypot(*(seen[new_id] - plain[covered])) < 1.0
+    (far,) = decoys(arena.scene, camera, misread_rng(0, 2, 6), wrong_id_rate=0.0, far_jump_rate=1.0)
+    tag_id = far.tags[0].tag_id
+    ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, [far]), cv2.COLOR_BGR2GRAY))
+    assert ids.tolist().count(tag_id) == 2                   # the robot's own tag, and its copy far away
+    assert truths[tag_id].tag_id == tag_id
+    assert decoys(arena.scene, camera, misread_rng(0, 2, 7), 0.0, 0.0) == []
+    assert [b.x for b in decoys(arena.scene, camera, misread_rng(0, 2, 6), 0.0, 1.0)] == [far.x]   # seeded

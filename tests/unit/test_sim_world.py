@@ -45,3 +45,14 @@ def test_dictionary_sheet_carries_all_fifty_tags_and_moves_slowly():
         body = scene.bodies[0]
         speeds.append(math.hypot(body.vx, body.vy))
     assert 0.02 < max(speeds) <= MAX_SPEED
+
+
+def test_misread_tally_and_first_detection_delays():
+    from tycho_sim.evaluation import first_detection_delays, misread_tally
+    truth = {1.0: {3: (0.0, 0.0)}, 1.066667: {3: (0.001, 0.0)}}
+    poses = {3: [(1.0, 0.0, 0.0), (1.066667, 0.2, 0.0)], 37: [(1.0, 0.5, 0.5)]}
+    assert misread_tally(truth, poses, {3}) == (3, 1, 1)
+    frames = [(1.0 + k / 15.0, ids) for k, ids in enumerate([[3], [3, 37], [3], [], [], [5], [], [5], [5]])]
+    published = {3: [(1.0 + 1 / 15.0,)], 5: [(1.0 + 8 / 15.0,)], 37: []}
+    # Tag 3: published from its second frame; 37 once (a misread, no appearance); 5 seen in frames 5, 7, 8.
+    assert first_detection_delays(frames, published) == [1, 3]

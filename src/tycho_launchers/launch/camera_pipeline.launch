@@ -8,6 +8,7 @@
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the transformer reads tracker/positions_subpixel"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
+  <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
   <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
   <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen"/>
@@ -19,5 +20,7 @@
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="yaw_estimate" value="$(arg yaw_estimate)"/>
+    <param unless="$(arg id_confirmation)" name="confirm_count" value="1"/>
+    <param unless="$(arg id_confirmation)" name="size_tolerance" value="1000.0"/>
   </node>
 </launch>

@@ -11,9 +11,14 @@
   <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
        doc="ArUco detector parameters of the trackers"/>
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
+  <arg name="id_confirmation" default="true" doc="true: each transformer publishes a tag once its ID is confirmed (new or jumping IDs seen in 2 of 3 frames, tag-sized, not inside another marker); false: every detection, as the original"/>
   <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/positions_subpixel); false: whole pixels (tracker/positions_stamped), as the original"/>
   <arg name="fusion" default="robot_localization"
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
+  <arg name="ukf_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"
+       doc="robot_localization parameters of every tag's filter: ukf_tycho_absolute.yaml (all cameras absolute, rejection gates; see the file) or ukf_tycho.yaml (the original's)"/>
+  <arg name="builtin_config" default="$(find tycho_launchers)/config/ukf_tycho.yaml"
+       doc="the built-in fusion's robot_localization-style parameters"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
   <!-- Simulated arena only. -->
@@ -24,6 +29,8 @@
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
   <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
   <arg name="camera_outages" default="[]" doc="sim: cameras switched off, [[index, start s, end s], ...]"/>
+  <arg name="wrong_id_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen as another ID"/>
+  <arg name="far_jump_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen again elsewhere"/>
 
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
     <arg name="scenario" value="robots"/>
@@ -34,15 +41,18 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="camera_outages" value="$(arg camera_outages)"/>
+    <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
+    <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
   </include>
 
   <include if="$(eval fusion == 'robot_localization')" file="$(find tycho_launchers)/launch/ukf_chain.launch">
     <arg name="tag" value="$(arg first_tag)"/>
     <arg name="last_tag" value="$(arg last_tag)"/>
+    <arg name="config" value="$(arg ukf_config)"/>
   </include>
   <node if="$(eval fusion == 'builtin')" pkg="tycho_fusion" type="fusion" name="fusion" output="screen"
         clear_params="true">
-    <rosparam command="load" file="$(find tycho_launchers)/config/ukf_tycho.yaml"/>
+    <rosparam command="load" file="$(arg builtin_config)"/>
     <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
   </node>
 

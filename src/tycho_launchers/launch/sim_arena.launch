@@ -12,6 +12,8 @@
   <arg name="use_sim_time" default="false" doc="publish /clock and stamp with simulated time"/>
   <arg name="arena_origin" default="" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="camera_outages" default="[]" doc="cameras switched off: [[index, start s, end s], ...] (simulated time)"/>
+  <arg name="wrong_id_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen as another ID (misreads on purpose)"/>
+  <arg name="far_jump_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen again elsewhere (misreads on purpose)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="tycho_sim" type="arena" name="sim_arena" output="screen" required="true">
@@ -24,5 +26,7 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <rosparam if="$(eval arena_origin != '')" param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
     <rosparam param="camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
+    <param name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
+    <param name="far_jump_rate" value="$(arg far_jump_rate)"/>
   </node>
 </launch>

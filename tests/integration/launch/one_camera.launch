@@ -9,5 +9,6 @@
     <arg name="detector_config" value="$(find tycho_launchers)/config/tracker_detector.yaml"/>
     <arg name="yaw_estimate" value="top_edge"/>
     <arg name="subpixel_corners" value="false"/>
+    <arg name="id_confirmation" value="false"/>
   </include>
 </launch>

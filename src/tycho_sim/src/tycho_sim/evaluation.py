@@ -1,4 +1,6 @@
 """Accuracy of tracking output against the simulator's ground truth (tests, benchmarks, the demo report)."""
+import bisect
+import collections
 import math
 
 import numpy as np
@@ -97,3 +99,45 @@ def fused_errors(fused_messages, track):
 
 def rmse(values):
     return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float('nan')
+
+
+MisreadTally = collections.namedtuple('MisreadTally', 'poses ghosts far')
+MisreadTally.__doc__ = """Of one camera's published poses: how many, how many of IDs no robot carries, how
+many of real IDs farther than `far` from their robot."""
+
+
+def misread_tally(truth, poses, robot_ids, far=0.05):
+    """MisreadTally of one camera's poses {tag id: [(t, x, y)]} against truth {stamp (s, rounded to the
+    µs): {tag id: (x, y)}} of robots `robot_ids`; poses without truth at their stamp are not judged far."""
+    count = ghosts = too_far = 0
+    for tag_id, messages in poses.items():
+        for t, x, y in messages:
+            count += 1
+            if tag_id not in robot_ids:
+                ghosts += 1
+                continue
+            where = truth.get(round(t, 6), {}).get(tag_id)
+            too_far += where is not None and math.hypot(x - where[0], y - where[1]) > far
+    return MisreadTally(count, ghosts, too_far)
+
+
+def first_detection_delays(detections, published, lost_after=1.0):
+    """Frames between a tag's first detection by a camera (after lost_after s without one) and that
+    camera's first published pose of it: detections [(t, [ids])] of the camera's tracker frames,
+    published {tag id: [(t, …)]}. A tag entering the view is detected again in one of the next two
+    frames; a detection that is not (a one-frame misread) is no appearance. Appearances never
+    published are left out."""
+    frames = sorted(detections)
+    times = [t for t, _ in frames]
+    id_sets = [set(ids) for _, ids in frames]
+    out_times = {tag_id: sorted(m[0] for m in messages) for tag_id, messages in published.items()}
+    last_seen, delays = {}, []
+    for index, (t, ids) in enumerate(frames):
+        for tag_id in ids:
+            again = any(tag_id in later for later in id_sets[index + 1:index + 3])
+            if t - last_seen.get(tag_id, -float('inf')) > lost_after and again:
+                after = [s for s in out_times.get(tag_id, []) if s >= t - 1e-6]
+                if after:
+                    delays.append(bisect.bisect_left(times, after[0] - 1e-6) - index)
+            last_seen[tag_id] = t
+    return delays

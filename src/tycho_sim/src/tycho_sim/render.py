@@ -209,11 +209,12 @@ class CameraRenderer(object):
             self._textures[body.layers] = (texture, origin, TEXEL * factor)
         return self._textures[body.layers]
 
-    def render(self, scene):
-        """One bgr8 frame of `scene` at its current time."""
+    def render(self, scene, extra_bodies=()):
+        """One bgr8 frame of `scene` at its current time, with `extra_bodies` drawn over it (misreads
+        on purpose, tycho_sim.misreads)."""
         noise_index = int(self.rng.integers(len(self.noise)))
         frame = self.backgrounds[noise_index].copy()
-        for body in scene.bodies:
+        for body in list(scene.bodies) + list(extra_bodies):
             self._draw_body(frame, self.noise[noise_index], body)
         return frame
 

@@ -29,6 +29,10 @@ def _outages(value):
     return None if ok else 'must be a list of [camera index, start s, end s]'
 
 
+def probability(value):
+    return None if 0 <= value <= 1 else 'must be a probability, 0 … 1'
+
+
 def camera_out(outages, camera_index, sim_seconds):
     """Whether camera `camera_index` is switched off at `sim_seconds` after the start."""
     return any(index == camera_index and start <= sim_seconds < end for index, start, end in outages)
@@ -54,6 +58,10 @@ SIM_PARAMS = (
     Param('arena_origin', list(DEFAULT_BOARD_POSE), list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
     Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+    Param('wrong_id_rate', 0.0, float, 'probability per camera and frame that one robot that camera sees '
+          'wears another ID\'s tag in that image (misreads on purpose)', probability),
+    Param('far_jump_rate', 0.0, float, 'probability per camera and frame that a robot\'s tag is drawn once more '
+          'elsewhere in that camera\'s view (misreads on purpose)', probability),
     Param('camera_outages', [], list, 'cameras switched off: [[camera index, start s, end s], ...] in '
           'simulated seconds since the start; an off camera publishes nothing', _outages),
 )

@@ -12,6 +12,7 @@ import pytest
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
+from ros_helpers import clear_parameters  # noqa: E402
 from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
 from tycho_sim.world import DEFAULT_BOARD_POSE  # noqa: E402
 
@@ -38,16 +39,6 @@ def ros(roscore):
     import rospy
     rospy.init_node('tycho_tests', anonymous=True, disable_signals=True)
     return rospy
-
-
-def clear_parameters(rospy):
-    """Removes what launches put on the parameter server (roscore's own entries stay)."""
-    for name in rospy.get_param_names():
-        if not name.startswith(('/roslaunch', '/rosdistro', '/rosversion', '/run_id')):
-            try:
-                rospy.delete_param(name)
-            except KeyError:
-                pass
 
 
 @pytest.fixture

@@ -71,6 +71,11 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
                      last_tag=49, **args)
         poses.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(robots)), 120,
                          'fused output for every robot')
+        # rospy connects topic by topic: record once all are connected, or a late one looks silent.
+        poses.wait_connected(60)
+        detections.wait_connected(60)
+        poses.clear()
+        detections.clear()
         clock.sleep(seconds, timeout=seconds / speed * 3 + 60)
         recorded, raw = poses.stop(), detections.stop()
     finally:
@@ -82,3 +87,13 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
     cameras = {i: {j: recorded['/camera_%d/epuck_%d/odom' % (i, j)] for j in range(50)} for i in range(3)}
     fused = {j: recorded['/epuck_%d/odometry/filtered' % j] for j in range(50)}
     return truth, cameras, fused, {i: raw['/camera_%d/tracker/positions_subpixel' % i] for i in range(3)}
+
+
+def clear_parameters(rospy):
+    """Removes what launches put on the parameter server (roscore's own entries stay)."""
+    for name in rospy.get_param_names():
+        if not name.startswith(('/roslaunch', '/rosdistro', '/rosversion', '/run_id')):
+            try:
+                rospy.delete_param(name)
+            except KeyError:
+                pass

@@ -55,4 +55,6 @@ def test_misread_tally_and_first_detection_delays():
     frames = [(1.0 + k / 15.0, ids) for k, ids in enumerate([[3], [3, 37], [3], [], [], [5], [], [5], [5]])]
     published = {3: [(1.0 + 1 / 15.0,)], 5: [(1.0 + 8 / 15.0,)], 37: []}
     # Tag 3: published from its second frame; 37 once (a misread, no appearance); 5 seen in frames 5, 7, 8.
-    assert first_detection_delays(frames, published) == [1, 3]
+    assert first_detection_delays(frames, published, known=0) == [1, 3]
+    # Tag 3 in view from the start of the recording: no appearance.
+    assert first_detection_delays(frames, published) == [3]

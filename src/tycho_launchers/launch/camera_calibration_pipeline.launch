@@ -10,11 +10,11 @@
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
 
   <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
-  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen">
+  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="false"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
-  <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen">
+  <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen" clear_params="true">
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="output_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="frames" value="$(arg frames)"/>

@@ -12,11 +12,11 @@
 
   <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
   <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen"/>
-  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen">
+  <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="$(arg crop)"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
-  <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen">
+  <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen" clear_params="true">
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="yaw_estimate" value="$(arg yaw_estimate)"/>

@@ -121,18 +121,19 @@ def misread_tally(truth, poses, robot_ids, far=0.05):
     return MisreadTally(count, ghosts, too_far)
 
 
-def first_detection_delays(detections, published, lost_after=1.0):
+def first_detection_delays(detections, published, lost_after=1.0, known=3):
     """Frames between a tag's first detection by a camera (after lost_after s without one) and that
     camera's first published pose of it: detections [(t, [ids])] of the camera's tracker frames,
     published {tag id: [(t, …)]}. A tag entering the view is detected again in one of the next two
-    frames; a detection that is not (a one-frame misread) is no appearance. Appearances never
-    published are left out."""
+    frames; a detection that is not (a one-frame misread) is no appearance, nor is a tag already in
+    view in the first `known` frames of the recording. Appearances never published are left out."""
     frames = sorted(detections)
     times = [t for t, _ in frames]
     id_sets = [set(ids) for _, ids in frames]
     out_times = {tag_id: sorted(m[0] for m in messages) for tag_id, messages in published.items()}
-    last_seen, delays = {}, []
-    for index, (t, ids) in enumerate(frames):
+    last_seen = {tag_id: t for t, ids in frames[:known] for tag_id in ids}
+    delays = []
+    for index, (t, ids) in enumerate(frames[known:], known):
         for tag_id in ids:
             again = any(tag_id in later for later in id_sets[index + 1:index + 3])
             if t - last_seen.get(tag_id, -float('inf')) > lost_after and again:
@@ -141,3 +142,15 @@ def first_detection_delays(detections, published, lost_after=1.0):
                     delays.append(bisect.bisect_left(times, after[0] - 1e-6) - index)
             last_seen[tag_id] = t
     return delays
+
+
+def position_errors(truth, poses, tag_id):
+    """Distances (m) of poses [(t, x, y)] of `tag_id` from its truth {stamp: {tag id: (x, y)}},
+    interpolated in time (fused poses are also stamped between images); poses outside the truth's
+    time span are left out."""
+    track = sorted((t, xy) for t, tags in truth.items() for i, xy in tags.items() if i == tag_id)
+    if len(track) < 2:
+        return []
+    t = np.array([s for s, _ in track])
+    x, y = np.array([xy[0] for _, xy in track]), np.array([xy[1] for _, xy in track])
+    return [math.hypot(px - np.interp(s, t, x), py - np.interp(s, t, y)) for s, px, py in poses if t[0] <= s <= t[-1]]

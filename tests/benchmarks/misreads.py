@@ -33,7 +33,7 @@ def fused_figures(truth, fused):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--seconds', type=float, default=60.0, help='simulated seconds per run')
+    parser.add_argument('--seconds', type=float, default=120.0, help='simulated seconds per run')
     parser.add_argument('--speed', type=float, default=0.5, help='real_time_factor of the arena')
     parser.add_argument('--realism', default='default')
     args = parser.parse_args()
@@ -63,9 +63,11 @@ def main():
                     for i in range(3):
                         tally = misread_tally(truth, cameras[i], set(range(ROBOTS)))
                         delays = first_detection_delays(raw[i], cameras[i])
+                        latency = ('mean %.2f frames, max %d (%d appearances)' % (np.mean(delays), max(delays),
+                                                                                  len(delays))
+                                   if delays else 'no tag entered this camera\'s view')
                         print('  camera %d: %d poses, %d of IDs without a robot, %d > 5 cm from their robot; '
-                              'first detection -> published: mean %.2f frames, max %d (%d appearances)'
-                              % ((i,) + tuple(tally) + (np.mean(delays), max(delays), len(delays))))
+                              'first detection -> published: %s' % ((i,) + tuple(tally) + (latency,)))
                     ghosts, far, error, p95, worst = fused_figures(truth, fused)
                     print('  fused: %d outputs of IDs without a robot, %d > 5 cm; position RMSE %.2f mm, p95 %.2f mm, '
                           'max %.1f mm' % (ghosts, far, error * 1e3, p95 * 1e3, worst * 1e3))

@@ -21,6 +21,10 @@
        doc="the built-in fusion's robot_localization-style parameters"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
+  <arg name="record" default="false" doc="true: the experiment recorder (recorder.launch), started and stopped by ARGoS"/>
+  <arg name="record_dir" default="$(env HOME)/rosbags" doc="record: directory of the bags"/>
+  <arg name="record_video" default="true" doc="record: false leaves out the video bag (raw images of camera 2)"/>
+  <arg name="min_free_gb" default="30" doc="record: GB that must stay free in record_dir"/>
   <!-- Simulated arena only. -->
   <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
   <arg name="seed" default="0" doc="sim: random seed"/>
@@ -55,6 +59,12 @@
     <rosparam command="load" file="$(arg builtin_config)"/>
     <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
   </node>
+
+  <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
+    <arg name="output_dir" value="$(arg record_dir)"/>
+    <arg name="video" value="$(arg record_video)"/>
+    <arg name="min_free_gb" value="$(arg min_free_gb)"/>
+  </include>
 
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
     <arg name="index" value="0"/>

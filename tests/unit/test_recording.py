@@ -27,9 +27,9 @@ def test_default_topics_are_the_originals_and_what_the_aruco_analysis_needs():
 
 
 def test_record_command():
-    command = record_command('/usr/lib/rosbag/record', '/d/x.bag', ['/a', '/b_(.*)'], '/recorder_video_record', 1024)
+    command = record_command('/usr/lib/rosbag/record', '/d/x.bag', ['/a', '/b_(.*)'], 'recorder_video_record', 1024)
     assert command == ['/usr/lib/rosbag/record', '--regex', '--output-name', '/d/x.bag', '--buffsize', '1024', '/a',
-                       '/b_(.*)', '__name:=/recorder_video_record']
+                       '/b_(.*)', '__name:=recorder_video_record']
 
 
 def test_disk_check_names_the_directory_and_the_space(tmp_path):

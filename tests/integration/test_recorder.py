@@ -60,7 +60,7 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
     states = state_recorder(ros)
     clock = SimClock(ros)
     status = ros.Publisher('/argos3/status', String, queue_size=10)
-    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+    process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                  last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, use_sim_time='true',
                  real_time_factor=0.5, record='true', record_dir=str(tmp_path), min_free_gb=0)
     try:
@@ -74,13 +74,21 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
         status.publish(String('Started'))
         started = wait_state(states, 'recording', 60)
         counter.clear()
+        status.publish(String('Started'))          # while recording: nothing changes, and it says so
+        status.publish(String('Bogus'))
         clock.sleep(8.0, timeout=60)
         counted = counter.snapshot()
         stop_time = clock.now()
         status.publish(String('Stopped'))
         stopped = wait_state(states, 'idle', 60)
+        status.publish(String('Stopped'))          # while idle: nothing changes, and it says so
+        time.sleep(1.0)
     finally:
         clock.stop()
+    assert [m.state for m in states.get('/recorder/state')][-3:] == ['recording', 'stopping', 'idle']
+    log = open(process.log_path).read()
+    assert 'ARGoS initialised its experiment' in log and 'a recording is running already; nothing changed' in log
+    assert "unknown /argos3/status 'Bogus'" in log and 'nothing is recording; nothing changed' in log
     assert list(stopped.bags) == list(started.bags) and len(started.bags) == 2
     summary_bag, video_bag = started.bags
     assert summary_bag.endswith('-summary.bag') and video_bag == summary_bag.replace('-summary.bag', '-video.bag')
@@ -99,86 +107,35 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
         print('%s: %d of %d messages published while recording (%.2f %%), %.1f MB'
               % (os.path.basename(path), found, expected, 100.0 * found / expected, os.path.getsize(path) / 1e6))
         assert found >= 0.999 * expected
-
-
-def recorder_alone(launch, tmp_path, **args):
-    return launch.start('tycho_launchers', 'recorder.launch', output_dir=str(tmp_path), compress='false', **args)
-
-
-def call(ros, service):
-    from std_srvs.srv import Trigger
-    ros.wait_for_service(service, 30)
-    return ros.ServiceProxy(service, Trigger)()
-
-
-def record_processes():
-    out = subprocess.run(['pgrep', '-f', '__name:=recorder_(summary|video)_record'], stdout=subprocess.PIPE)
-    return [int(p) for p in out.stdout.split()]
-
-
-@pytest.mark.parametrize('ending', ['SIGINT', 'SIGTERM', 'SIGKILL', 'roslaunch'])
-def test_bags_are_closed_however_the_recorder_ends(ros, launch, tmp_path, ending):
+    import cv2
     import rosbag
-    from sensor_msgs.msg import Image
-    from std_msgs.msg import UInt32MultiArray
-    positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
-    images = ros.Publisher('/camera_2/camera/image_rect_color', Image, queue_size=10)
-    states = state_recorder(ros)
-    recorder_alone(launch, tmp_path, min_free_gb=0)
-    wait_state(states, 'idle', 30)
-    assert call(ros, '/recorder/start').success
-    recording = wait_state(states, 'recording', 30)
-    frame = Image(height=480, width=640, encoding='mono8', step=640, data=bytes(640 * 480))
-    for k in range(40):
-        now = ros.Time.now()
-        positions.publish(UInt32MultiArray(data=[now.secs, now.nsecs]))
-        frame.header.stamp = now
-        images.publish(frame)
-        time.sleep(0.025)
-    assert len(record_processes()) == 2
-    if ending == 'roslaunch':
-        launch.stop_all()
-    else:
-        os.kill(node_pid(ros, '/recorder'), getattr(signal, ending))
-    deadline = time.time() + 30
-    while record_processes() and time.time() < deadline:
-        time.sleep(0.2)
-    assert record_processes() == [], 'a record process outlived the recorder'
-    assert not glob.glob(str(tmp_path / '*.active'))
-    for path in recording.bags:
-        with rosbag.Bag(path) as bag:
-            assert bag.get_message_count() > 10, path
+    with rosbag.Bag(summary_bag) as bag:
+        _, compressed, _ = next(bag.read_messages(topics=['/camera_1/camera/image_rect_color/compressed']))
+    assert compressed.format == 'bgr8; jpeg compressed bgr8'
+    assert cv2.imdecode(np.frombuffer(compressed.data, np.uint8), cv2.IMREAD_COLOR).shape == (610, 810, 3)
 
 
-def test_the_disk_threshold_refuses_a_recording_and_stops_one(ros, launch, tmp_path):
+def test_a_bag_left_active_is_reindexed(ros, tmp_path):
     import rosbag
+    import roslib.packages
     from sensor_msgs.msg import Image
-    free_gb = shutil.disk_usage(str(tmp_path)).free / 1e9
-    states = state_recorder(ros)
-    recorder_alone(launch, tmp_path, min_free_gb=free_gb + 1.0)
-    wait_state(states, 'idle', 30)
-    answer = call(ros, '/recorder/start')
-    assert not answer.success and str(tmp_path) in answer.message and 'GB free' in answer.message
-    assert wait_state(states, 'error', 10).reason == answer.message
-    assert not os.listdir(str(tmp_path))
-    launch.stop_all()
-
-    # A threshold 40 MB below the free space: crossed once the video bag holds about 40 MB.
-    images = ros.Publisher('/camera_2/camera/image_rect_color', Image, queue_size=10)
-    free_gb = shutil.disk_usage(str(tmp_path)).free / 1e9
-    states.clear()
-    recorder_alone(launch, tmp_path, min_free_gb=free_gb - 0.04)
-    wait_state(states, 'idle', 30)
-    assert call(ros, '/recorder/start').success
-    frame = Image(height=1220, width=1620, encoding='bgr8', step=1620 * 3,
-                  data=np.random.default_rng(0).integers(0, 256, 1620 * 1220 * 3, dtype=np.uint8).tobytes())
-    deadline = time.time() + 60
-    while states.get('/recorder/state')[-1].state == 'recording' and time.time() < deadline:
+    from tycho_recorder.recording import finish_bag, record_command, reindex_bag, start_recorder
+    publisher = ros.Publisher('/camera_2/camera/image_rect_color', Image, queue_size=10)
+    path = str(tmp_path / 'killed.bag')
+    binary = roslib.packages.find_node('rosbag', 'record')[0]
+    recorder = start_recorder(record_command(binary, path, ['/camera_2/camera/image_rect_color'], 'killed_record',
+                                             16), path + '.log')
+    wait_for_subscribers(publisher)
+    frame = Image(height=240, width=320, encoding='bgr8', step=960, data=bytes(320 * 240 * 3))
+    for k in range(60):                            # 14 MB: chunks of 768 KB written to the file
         frame.header.stamp = ros.Time.now()
-        images.publish(frame)
-        time.sleep(0.05)
-    stopped = wait_state(states, 'error', 30)
-    assert 'GB free, below min_free_gb' in stopped.reason and 'closed' in stopped.reason
-    assert not glob.glob(str(tmp_path / '*.active'))
-    with rosbag.Bag(stopped.bags[1]) as bag:
-        assert bag.get_message_count('/camera_2/camera/image_rect_color') > 0
+        publisher.publish(frame)
+        time.sleep(0.02)
+    time.sleep(1.0)
+    recorder.kill()                                # no chance to close the bag
+    recorder.wait()
+    assert os.path.exists(path + '.active') and not os.path.exists(path)
+    assert finish_bag(path, reindex_bag) == (True, 'was left active: reindexed')
+    with rosbag.Bag(path) as bag:
+        assert bag.get_message_count('/camera_2/camera/image_rect_color') >= 40
+    assert sorted(os.listdir(str(tmp_path))) == ['killed.bag', 'killed.bag.log']

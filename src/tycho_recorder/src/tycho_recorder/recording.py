@@ -97,7 +97,7 @@ def finish_bag(path, reindex):
     try:
         reindex(active)
         os.replace(active, path)
-        backup = active.replace('.bag.active', '.orig.bag.active')
+        backup = path + '.orig.active'        # rosbag reindex keeps the original under this name
         if os.path.exists(backup):
             os.unlink(backup)
     except Exception as error:   # rosbag raises several types on a broken bag
@@ -106,5 +106,6 @@ def finish_bag(path, reindex):
 
 
 def reindex_bag(path):
-    """`rosbag reindex` of a bag left active, in place (rosbag keeps a .orig copy, removed after)."""
+    """`rosbag reindex` of a bag left active, in place (rosbag keeps a .orig.active copy, which finish_bag
+    removes once the repaired bag is in place)."""
     subprocess.check_call(['rosbag', 'reindex', path], stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)

@@ -7,4 +7,7 @@
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_sim</exec_depend>
+  <exec_depend>tycho_monitor</exec_depend>
+  <exec_depend>tycho_recorder</exec_depend>
+  <exec_depend>rviz</exec_depend>
 </package>

@@ -21,6 +21,7 @@
        doc="the built-in fusion's robot_localization-style parameters"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
+  <arg name="rviz" default="false" doc="true: RViz with config/rviz_cameras.rviz (the cameras, the robots' frames and markers)"/>
   <arg name="record" default="false" doc="true: the experiment recorder (recorder.launch), started and stopped by ARGoS"/>
   <arg name="record_dir" default="$(env HOME)/rosbags" doc="record: directory of the bags"/>
   <arg name="record_video" default="true" doc="record: false leaves out the video bag (raw images of camera 2)"/>
@@ -59,6 +60,10 @@
     <rosparam command="load" file="$(arg builtin_config)"/>
     <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
   </node>
+
+  <!-- Markers of the robots and the cameras' views for RViz: it costs nothing until someone subscribes. -->
+  <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tycho_launchers)/config/rviz_cameras.rviz"/>
 
   <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
     <arg name="output_dir" value="$(arg record_dir)"/>

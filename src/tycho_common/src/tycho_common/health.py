@@ -31,6 +31,10 @@ class EventRate(object):
     def rate(self, now):
         return len(self._recent(now)) / self.window
 
+    def total(self, now):
+        """The sum of the values over the window."""
+        return sum(v for v in self._recent(now) if v is not None)
+
     def mean(self, now, default=float('nan')):
         values = [v for v in self._recent(now) if v is not None]
         return sum(values) / len(values) if values else default

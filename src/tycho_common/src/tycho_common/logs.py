@@ -25,8 +25,10 @@ class ProblemLog(object):
         self._period_start = -float('inf')
         self._lines = 0
         self._held = 0
+        self.total = 0          # every problem reported, logged or held back (for diagnostics)
 
     def report(self, kind, text):
+        self.total += 1
         now = self.clock()
         if now - self._period_start >= self.period:
             if self._held:

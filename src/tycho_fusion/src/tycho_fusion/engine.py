@@ -262,6 +262,12 @@ class FusionEngine(object):
                     for row, t, x, P in zip(rows, times, states, covariances)]
         return out
 
+    def status(self):
+        """(IDs tracked and seen, IDs tracked but stale): the confirmed tags."""
+        tracked = self.initialised & self.confirmed
+        return ([self.tag_ids[r] for r in np.flatnonzero(tracked & ~self.frozen)],
+                [self.tag_ids[r] for r in np.flatnonzero(tracked & self.frozen)])
+
     def _drop(self, rows):
         """Tags `rows` are no longer tracked: not published until a new track starts and is confirmed."""
         self.initialised[rows] = self.confirmed[rows] = self.frozen[rows] = False

@@ -1,5 +1,6 @@
 """What the tracker node does with one image, and its parameters."""
 from tycho_common.checks import STAMP_PARAMS
+from tycho_common.health import CAMERA_HEALTH_PARAMS
 from tycho_common.params import Param, positive, read_params
 from tycho_tracker import aruco
 from tycho_tracker.edges import corners_from_edges
@@ -30,7 +31,7 @@ TRACKER_PARAMS = (
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
           'image; a costly image (noise) makes it skip the next ones instead (a 15 fps camera needs less)',
           share),
-) + STAMP_PARAMS
+) + STAMP_PARAMS + CAMERA_HEALTH_PARAMS
 
 DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as a private parameter of '
                            'the same name (e.g. ~adaptiveThreshConstant); defaults: OpenCV\'s, except %s'

@@ -97,3 +97,38 @@ def clear_parameters(rospy):
                 rospy.delete_param(name)
             except KeyError:
                 pass
+
+
+class VirtualDisplay(object):
+    """An Xvfb X server of its own (1920 × 1080, GLX) for GUI tests: `with VirtualDisplay() as display:`
+    gives its name (e.g. ':93'); screenshot(path) saves the whole screen as PNG."""
+
+    def __init__(self):
+        import os
+        self.name = ':%d' % (90 + os.getpid() % 9)
+
+    def __enter__(self):
+        import subprocess
+        self.process = subprocess.Popen(['Xvfb', self.name, '-screen', '0', '1920x1080x24', '+extension', 'GLX',
+                                         '-nolisten', 'tcp'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                        start_new_session=True)
+        time.sleep(1.0)
+        return self
+
+    def env(self):
+        import os
+        return dict(os.environ, DISPLAY=self.name)
+
+    def run(self, *command):
+        """Output of an X client command (xdotool, scrot) on this display."""
+        import subprocess
+        return subprocess.run(list(command), env=self.env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              check=True, timeout=30).stdout.decode()
+
+    def screenshot(self, path):
+        self.run('scrot', '-o', path)
+
+    def __exit__(self, *exc):
+        self.process.terminate()
+        self.process.wait(10)
+        return False

@@ -8,6 +8,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_sim</exec_depend>
   <exec_depend>tycho_monitor</exec_depend>
+  <exec_depend>tycho_cropper</exec_depend>
   <exec_depend>tycho_recorder</exec_depend>
   <exec_depend>rviz</exec_depend>
 </package>

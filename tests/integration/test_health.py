@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG, WORKSPACE
+from ros_helpers import VirtualDisplay
 from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration
@@ -110,28 +111,24 @@ def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calib
     import cv2
     from nav_msgs.msg import Odometry
     from tycho_monitor.scene import robot_colour
-    display = ':%d' % (90 + os.getpid() % 9)
-    xvfb = subprocess.Popen(['Xvfb', display, '-screen', '0', '1920x1080x24', '+extension', 'GLX', '-nolisten', 'tcp'],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
     os.makedirs(artefacts, exist_ok=True)
     shot = os.path.join(artefacts, 'rviz.png')
-    try:
-        fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
-                              keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
-        launch.env['DISPLAY'] = display
-        launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
-                     last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true',
-                     **SLOW)
-        fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
-        time.sleep(15.0)                       # RViz up, images and markers drawn
-        subprocess.check_call(['scrot', '-o', shot], env=dict(os.environ, DISPLAY=display))
-        where = {j: msgs[-1] for j, msgs in enumerate(fused.stop().values())}
-    finally:
-        launch.env.pop('DISPLAY', None)
-        launch.stop_all()
-        xvfb.terminate()
-        xvfb.wait(10)
+    with VirtualDisplay() as display:
+        try:
+            fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
+                                  keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
+            launch.env['DISPLAY'] = display.name
+            launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+                         last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true',
+                         **SLOW)
+            fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
+            time.sleep(15.0)                       # RViz up, images and markers drawn
+            display.screenshot(shot)
+            where = {j: msgs[-1] for j, msgs in enumerate(fused.stop().values())}
+        finally:
+            launch.env.pop('DISPLAY', None)
+            launch.stop_all()
     image = cv2.imread(shot)
     assert image is not None and image.shape[:2] == (1080, 1920)
     # The three image panels (RViz docks them on the left): bands of camera image, mostly mid grey

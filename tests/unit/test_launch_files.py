@@ -107,3 +107,32 @@ def test_transformer_calibration_launch():
     for i in range(3):
         assert config.params['/camera_%d/calibrator/output_file' % i].value == '/tmp/x/camera_%d_transformer.yaml' % i
     assert config.params['/sim_arena/scenario'].value == 'calibration_board'
+
+
+def test_crop_masks_in_the_tracker_and_serves_image_cropped():
+    config = load('multi_camera.launch', camera='sim', fusion='none', crop='true', crop_dir='/tmp/c')
+    for i in range(3):
+        path = '/tmp/c/camera_%d_cropper.yaml' % i
+        assert config.params['/camera_%d/tracker/crop' % i].value is True
+        assert config.params['/camera_%d/tracker/crop_file' % i].value == path
+        assert config.params['/camera_%d/cropper/polygon_file' % i].value == path
+    real = load('multi_camera.launch', camera='vimba', fusion='none', crop='true')
+    assert real.params['/camera_1/cropper/polygon_file'].value.endswith('tycho_cropper/config/camera_1_cropper.yaml')
+    uncropped = load('multi_camera.launch', camera='sim', fusion='none')
+    assert not [n for n in uncropped.nodes if n.package == 'tycho_cropper']
+    assert '/camera_0/tracker/crop_file' not in uncropped.params
+
+
+def test_cropper_calibration_launch():
+    config = load('cropper_calibration.launch', camera='sim', crop_dir='/tmp/c', ratio=0.5)
+    (supervisor,) = [n for n in config.nodes if n.name == 'supervisor']
+    assert supervisor.required and supervisor.package == 'tycho_cropper'
+    for i in range(3):
+        assert config.params['/camera_%d/calibrator/output_file' % i].value == '/tmp/c/camera_%d_cropper.yaml' % i
+        assert config.params['/camera_%d/calibrator/ratio' % i].value == 0.5
+        assert config.params['/camera_%d/calibrator/index' % i].value == i
+    assert load('cropper_calibration.launch', camera='sim').params['/camera_0/calibrator/output_file'].value.endswith(
+        'tycho_sim/calibration/camera_0_cropper.yaml')
+    real = load('cropper_calibration.launch')
+    assert real.params['/camera_2/calibrator/ratio'].value == 0.8
+    assert {'/camera_%d/camera' % i for i in range(3)} <= {n.namespace + n.name for n in real.nodes}

@@ -3,7 +3,8 @@
        [real camera driver] → [cropper] → tracker → transformer. -->
   <arg name="index" doc="camera index: 0, 1 or 2"/>
   <arg name="camera" doc="vimba (the real camera driver) | sim (the simulated arena, started once elsewhere)"/>
-  <arg name="crop" doc="true: the cropper masks the image before the tracker"/>
+  <arg name="crop" doc="true: only the region of interest of crop_dir/camera_INDEX_cropper.yaml is tracked"/>
+  <arg name="crop_dir" doc="directory of camera_INDEX_cropper.yaml"/>
   <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the transformer reads tracker/positions_subpixel"/>
@@ -11,9 +12,14 @@
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
   <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
-  <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen"/>
+  <!-- The tracker masks its images itself with the cropper's file (no second copy of every image);
+       the cropper still serves image_cropped to any other consumer, on demand. -->
+  <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen" clear_params="true">
+    <param name="polygon_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
+  </node>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="$(arg crop)"/>
+    <param if="$(arg crop)" name="crop_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
   <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen" clear_params="true">

@@ -4,7 +4,10 @@
        Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
        of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
-  <arg name="crop" default="false" doc="true: mask each image with its cropper calibration first"/>
+  <arg name="crop" default="false" doc="true: track only each camera's region of interest (cropper_calibration.launch makes them)"/>
+  <arg name="crop_dir"
+       default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_cropper') + '/config')"
+       doc="where camera_I_cropper.yaml are: tycho_cropper/config for real cameras, tycho_sim/calibration for the simulated ones"/>
   <arg name="calibration_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
        doc="where camera_I_transformer.yaml are: tycho_transformer/config for real cameras, tycho_sim/calibration for the simulated ones"/>

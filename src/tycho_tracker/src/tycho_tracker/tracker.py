@@ -20,8 +20,10 @@ def share(value):
 
 
 TRACKER_PARAMS = (
-    Param('crop', False, bool, 'true: track image_cropped (the cropper\'s output); false: '
-          'camera/image_rect_color'),
+    Param('crop', False, bool, 'true: track only the region of interest: image_cropped (the cropper\'s output), '
+          'or camera/image_rect_color masked here with ~crop_file; false: all of camera/image_rect_color'),
+    Param('crop_file', '', str, 'with ~crop: the cropper\'s polygon file (point_<k>: [x, y]) to mask the images '
+          'with in this process; empty: read image_cropped'),
     Param('dictionary', aruco.DEFAULT_DICTIONARY, str, 'OpenCV predefined ArUco dictionary', _dictionary),
     Param('edge_refinement', False, bool, 'true: refine each marker\'s corners from lines fitted to its '
           'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
@@ -38,8 +40,9 @@ DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as 
                            % ', '.join('%s=%s' % kv for kv in sorted(aruco.TYCHO_DETECTOR_PARAMETERS.items())))
 
 
-def input_topic(crop):
-    return 'image_cropped' if crop else 'camera/image_rect_color'
+def input_topic(crop, crop_file=''):
+    """The image topic: the cropper's output when cropping is left to the cropper node."""
+    return 'image_cropped' if crop and not crop_file else 'camera/image_rect_color'
 
 
 def detector_overrides(has_param, get_param):

@@ -1,0 +1,10 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(tycho_cropper)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+catkin_package()
+
+catkin_install_python(PROGRAMS nodes/cropper nodes/calibrator nodes/supervisor
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,124 @@
+"""crop:=true on the simulated arena: each tracker tracks only its camera's region of interest (checked
+against ground truth), image_cropped is served to whoever asks, an unusable crop file stops that camera
+with one clear line until the file is fixed, and the fusion still covers the robots the other cameras
+see."""
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from conftest import ARENA_ORIGIN, ORIGIN_ARG
+from ros_helpers import log_lines
+from tycho_common.probe import SimClock, TopicRecorder
+from tycho_cropper.polygon import CALIBRATION_COMMAND, polygon_yaml
+from tycho_sim.arena import load_layout
+from tycho_sim.evaluation import tags_in_view, truth_by_stamp
+from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world
+
+pytestmark = pytest.mark.integration
+ROBOTS = 20
+HALF = [(0, 0), (700, 0), (900, 610), (700, 1219), (0, 1219)]          # camera 0: its left part, a pentagon
+BEYOND = [(-50, -50), (1700, -50), (1700, 1300), (-50, 1300)]          # camera 2: all of it, clamped
+MARGIN = 3.0    # px: a tag this far inside (outside) the polygon is wholly in (out of) the region
+
+
+def tag_corners_px(camera, pose):
+    return camera.project(marker_corners_world(*arena_to_world(*pose, ARENA_ORIGIN), size=TAG_SIZE))
+
+
+def side_of(polygon, corners):
+    """'in', 'out' or 'edge': where the tag's corners are relative to the polygon."""
+    contour = np.array(polygon, np.float32).reshape(-1, 1, 2)
+    distances = [cv2.pointPolygonTest(contour, (float(x), float(y)), True) for x, y in corners]
+    if min(distances) >= MARGIN:
+        return 'in'
+    if max(distances) <= -MARGIN:
+        return 'out'
+    return 'edge'
+
+
+def test_trackers_see_only_their_region_and_a_broken_file_stops_only_its_camera(ros, launch, calibration_dir,
+                                                                                 tmp_path):
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import Image
+    from std_msgs.msg import UInt32MultiArray
+    crop_dir = str(tmp_path)
+    (tmp_path / 'camera_0_cropper.yaml').write_text(polygon_yaml(HALF))
+    (tmp_path / 'camera_2_cropper.yaml').write_text(polygon_yaml(BEYOND))
+    broken = tmp_path / 'camera_1_cropper.yaml'
+    broken.write_text('point_0: [10, 10]\npoint_1: [900, 10]\n')                   # two vertices
+    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
+    topics.update({'/camera_%d/tracker/positions_stamped' % i: UInt32MultiArray for i in range(3)})
+    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
+    recorder = TopicRecorder(ros, topics)
+    clock = SimClock(ros)
+    started = time.time()
+    process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', crop='true',
+                           crop_dir=crop_dir, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG,
+                           robot_count=ROBOTS, seed=5, use_sim_time='true', real_time_factor=0.5)
+    try:
+        recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'] and
+                            m['/camera_2/tracker/positions_stamped'], 120, 'cameras 0 and 2')
+        cropped = TopicRecorder(ros, {'/camera_0/image_cropped': Image})       # on demand of a consumer
+        cropped.wait_until(lambda m: len(m['/camera_0/image_cropped']) >= 2, 30, 'image_cropped of camera 0')
+        cropped_images = cropped.stop()['/camera_0/image_cropped']
+        recorder.clear()
+        clock.sleep(10.0, timeout=60)
+        recorded = recorder.snapshot()
+        lines, wall = log_lines(process.log_path), time.time() - started
+        # The file fixed while running: camera 1 tracks again within a few seconds.
+        broken.write_text(polygon_yaml(BEYOND))
+        fixed_at = clock.now()
+        recorder.wait_until(lambda m: any(f.data[0] + f.data[1] * 1e-9 > fixed_at
+                                          for f in m['/camera_1/tracker/positions_stamped']), 30,
+                            'camera 1 once its crop file is fixed')
+    finally:
+        recorder.stop()
+        clock.stop()
+
+    truths = truth_by_stamp({j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)})
+    _, cameras = load_layout()
+    camera_0 = cameras[0]
+    counts = {'in': 0, 'found': 0, 'out': 0, 'ghost': 0}
+    for frame in recorded['/camera_0/tracker/positions_stamped']:
+        stamp = ros.Time(frame.data[0], frame.data[1])
+        if stamp not in truths:
+            continue
+        reported = set(frame.data[2::9])
+        for tag_id, pose in truths[stamp].items():
+            corners = tag_corners_px(camera_0, pose)
+            if not camera_0.sees(corners):
+                continue
+            side = side_of(HALF, corners)
+            if side == 'in':
+                counts['in'] += 1
+                counts['found'] += tag_id in reported
+            elif side == 'out':
+                counts['out'] += 1
+                counts['ghost'] += tag_id in reported
+    print('camera 0 cropped: %(found)d of %(in)d tags inside reported, %(ghost)d of %(out)d outside' % counts)
+    assert counts['in'] > 100 and counts['out'] > 100
+    assert counts['found'] >= 0.95 * counts['in'] and counts['ghost'] == 0
+
+    # image_cropped: bgr8, the input's stamp, black outside the polygon and not inside.
+    image = np.frombuffer(cropped_images[-1].data, np.uint8).reshape(1220, 1620, 3)
+    assert cropped_images[-1].encoding == 'bgr8' and cropped_images[-1].header.frame_id
+    assert not image[:, 1000:].any() and image[100:1100, 50:650].mean() > 30
+
+    # Camera 1's two-vertex file: no positions while it was broken, and one line naming it and the fix.
+    assert not recorded['/camera_1/tracker/positions_stamped']
+    named = [line for line in lines if str(broken) in line and 'at least 3 vertices' in line]
+    assert named and all(CALIBRATION_COMMAND in line for line in named), named
+    assert len(named) <= 2 + wall / 10.0, '%d lines in %.0f s' % (len(named), wall)     # rate-limited
+    assert any('camera_2_cropper.yaml' in line and 'moved to its edge' in line for line in lines)
+    assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
+
+    # The fusion still has every robot that camera 2 sees (cameras 0 and 1 are differential in the
+    # built-in fusion's default configuration, as the original's: they alone never start a track).
+    last = max(truths)
+    seen_by_2 = tags_in_view(cameras[2], truths[last], ARENA_ORIGIN)
+    fused = {j for j in range(ROBOTS) if any(abs(m.header.stamp.to_sec() - last.to_sec()) < 0.5
+                                             for m in recorded['/epuck_%d/odometry/filtered' % j])}
+    print('robots camera 2 sees: %s; fused: %s' % (sorted(seen_by_2), sorted(fused)))
+    assert seen_by_2 and seen_by_2 <= fused

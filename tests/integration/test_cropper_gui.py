@@ -1,0 +1,121 @@
+"""cropper_calibration.launch camera:=sim under a virtual X server, driven by xdotool as a person would:
+three windows with the live images; clicks draw the polygons and write the files; Backspace undoes;
+a right click with two vertices does not close; Esc leaves a file untouched; the launch ends by itself."""
+import os
+import shutil
+import time
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+from conftest import WORKSPACE
+from ros_helpers import VirtualDisplay
+
+pytestmark = [pytest.mark.integration,
+              pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('xdotool'), reason='needs Xvfb, xdotool')]
+RATIO = 0.3
+SHOWN = (486, 366)                 # 1620 × 1220 at RATIO
+LINE_BGR = (0, 208, 255)           # tycho_cropper.window.LINE, #ffd000
+CLICKS = {0: [(40, 30), (440, 50), (420, 330), (60, 300)],
+          1: [(100, 100), (400, 80), (380, 300), (250, 200), (120, 320)]}
+
+
+def window_of(display, camera, timeout=60.0):
+    """(window id, x, y, width, height) of the camera's calibration window once it shows an image."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            (window,) = display.run('xdotool', 'search', '--name', 'Tycho cropper: %s ' % camera).split()
+            fields = dict(line.strip().split(': ', 1) for line in
+                          display.run('xdotool', 'getwindowgeometry', window).splitlines()[1:])
+            x, y = map(int, fields['Position'].split(' ')[0].split(','))
+            width, height = map(int, fields['Geometry'].split('x'))
+            if width == SHOWN[0]:          # the canvas has taken the image's size: an image is shown
+                return window, x, y, width, height
+        except Exception:
+            pass
+        time.sleep(0.5)
+    raise AssertionError('no window with an image for %s within %g s' % (camera, timeout))
+
+
+def click(display, window, x, y, button=1):
+    display.run('xdotool', 'mousemove', '--window', window, str(x), str(y), 'click', str(button))
+    time.sleep(0.3)
+
+
+def key(display, window, name):
+    display.run('xdotool', 'windowfocus', window)
+    display.run('xdotool', 'key', name)
+    time.sleep(0.3)
+
+
+def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch, tmp_path):
+    untouched = tmp_path / 'camera_2_cropper.yaml'
+    untouched.write_text('point_0 : [1, 1]\npoint_1 : [9, 1]\npoint_2 : [9, 9]\n')
+    before = (untouched.read_bytes(), untouched.stat().st_mtime_ns)
+    artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
+    os.makedirs(artefacts, exist_ok=True)
+    with VirtualDisplay() as display:
+        launch.env['DISPLAY'] = display.name
+        try:
+            process = launch.start('tycho_launchers', 'cropper_calibration.launch', camera='sim', ratio=RATIO,
+                                   crop_dir=str(tmp_path), robot_count=10)
+            windows = {i: window_of(display, 'camera_%d' % i) for i in range(3)}
+            # Side by side, none hiding another.
+            assert len({(x, y) for _, x, y, _, _ in windows.values()}) == 3
+            window, wx, wy, width, height = windows[0]
+            for x, y in CLICKS[0]:
+                click(display, window, x, y)
+            shots = []
+            for k in range(2):
+                shot = os.path.join(artefacts, 'cropper_window_%d.png' % k)
+                display.screenshot(shot)
+                shots.append(cv2.imread(shot)[wy:wy + SHOWN[1], wx:wx + SHOWN[0]])
+                time.sleep(1.5)
+            cv2.imwrite(os.path.join(artefacts, 'cropper_window.png'), shots[0])
+            click(display, window, 5, 5, button=3)
+
+            window = windows[1][0]
+            for x, y in CLICKS[1]:
+                click(display, window, x, y)
+            key(display, window, 'BackSpace')
+            key(display, window, 'Return')
+
+            window = windows[2][0]
+            click(display, window, 50, 50)
+            click(display, window, 300, 50)
+            click(display, window, 5, 5, button=3)          # two vertices: says why, stays open
+            time.sleep(1.0)
+            assert display.run('xdotool', 'search', '--name', 'Tycho cropper: camera_2 ').split() == [window]
+            assert process.poll() is None
+            key(display, window, 'Escape')
+            process.wait(60)                                 # ends by itself
+        finally:
+            launch.env.pop('DISPLAY', None)
+
+    # The polygon is drawn on the image: its edges in the line colour, between the clicked vertices.
+    shot = shots[0]
+    line = np.all(np.abs(shot.astype(int) - LINE_BGR) <= 40, axis=2)
+    (x0, y0), (x1, y1) = CLICKS[0][0], CLICKS[0][1]
+    on_edge = [line[int(round(y0 + (y1 - y0) * t)) - 2:int(round(y0 + (y1 - y0) * t)) + 3,
+                    int(round(x0 + (x1 - x0) * t)) - 2:int(round(x0 + (x1 - x0) * t)) + 3].any()
+               for t in np.linspace(0.2, 0.8, 7)]
+    assert all(on_edge), on_edge
+    assert line.sum() > 500
+    # … and the image is live: the robots moved between the two screenshots (away from the drawing).
+    changed = np.abs(shots[0].astype(int) - shots[1].astype(int)).max(axis=2) > 30
+    assert changed[~line].sum() > 20, 'the window shows a frozen image'
+
+    for i in (0, 1):
+        written = yaml.safe_load(open(str(tmp_path / ('camera_%d_cropper.yaml' % i))))
+        clicks = CLICKS[i][:4]          # camera 1: the fifth vertex was removed with Backspace
+        assert sorted(written) == ['point_%d' % k for k in range(4)]
+        for k, (x, y) in enumerate(clicks):
+            u, v = written['point_%d' % k]
+            assert abs(u - round(x / RATIO)) <= 1 and abs(v - round(y / RATIO)) <= 1, (i, k, u, v)
+    assert (untouched.read_bytes(), untouched.stat().st_mtime_ns) == before
+    log = open(process.log_path).read()
+    assert 'camera_2: cannot close: a polygon needs at least 3 vertices (it has 2)' in log
+    assert 'camera_2: cancelled' in log and 'Cropper calibration done' in log

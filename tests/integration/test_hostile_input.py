@@ -37,6 +37,7 @@ START_UP_LINES = 40
 # jump_distance (5 cm).
 FUSED_TOLERANCE = 0.05
 FORGET_TIMEOUT = 10.0       # the fusion's default (s)
+STALE_TIMEOUT = 1.0         # the fusion's default (s): a robot unheard of for longer is taken as lost
 # The attack on the fused pipeline costs this 2-core machine about one core of its own (the test
 # publishing 1500 messages a second, every node reading and refusing them): the arena runs at a
 # quarter of real time, so that frames dropped for lack of CPU do not count as moves by the attack.
@@ -331,11 +332,12 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         assert max(errors) <= FUZZ_TOLERANCE, 'robot %d moved %.3f m by the fuzz' % (j, max(errors))
         assert all(math.isfinite(v) for m in messages for v in [m.pose.pose.orientation.z] + list(m.pose.covariance))
         stamps = [m.header.stamp.to_sec() for m in messages]
-        # Never silenced: the fusion answers at 30 Hz, and a loaded machine (the fuzz is sent from this
-        # process, competing for the same cores) may slow it, but no robot may go quiet.
+        # Never silenced: the fusion answers at 30 Hz; a loaded machine (1 400 messages a second sent from
+        # this process, competing for the same cores) may slow it, but no robot may go quiet for as long
+        # as a consumer takes it for lost.
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
         assert len(during) >= 15 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
-        assert max(np.diff(during)) <= 0.5, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
+        assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
                                            for m in recorded['/epuck_%d/odometry/filtered' % j])]
     assert not late, 'IDs sent only by the fuzz still published: %s' % late

@@ -1,6 +1,7 @@
 """cropper_calibration.launch camera:=sim under a virtual X server, driven by xdotool as a person would:
-three windows with the live images; clicks draw the polygons and write the files; Backspace undoes;
-a right click with two vertices does not close; Esc leaves a file untouched; the launch ends by itself."""
+three windows with the live images; clicks draw the polygons and write the three files; Backspace
+undoes; a right click with two vertices does not close; in a second run Esc leaves every file
+untouched; each launch ends by itself."""
 import os
 import shutil
 import time
@@ -19,7 +20,8 @@ RATIO = 0.3
 SHOWN = (486, 366)                 # 1620 × 1220 at RATIO
 LINE_BGR = (0, 208, 255)           # tycho_cropper.window.LINE, #ffd000
 CLICKS = {0: [(40, 30), (440, 50), (420, 330), (60, 300)],
-          1: [(100, 100), (400, 80), (380, 300), (250, 200), (120, 320)]}
+          1: [(100, 100), (400, 80), (380, 300), (250, 200), (120, 320)],
+          2: [(60, 60), (420, 40), (450, 300), (30, 340)]}
 
 
 def window_of(display, camera, timeout=60.0):
@@ -51,18 +53,20 @@ def key(display, window, name):
     time.sleep(0.3)
 
 
+def calibration(launch, display, tmp_path):
+    """cropper_calibration.launch camera:=sim on the display; (process, {index: window geometry})."""
+    process = launch.start('tycho_launchers', 'cropper_calibration.launch', camera='sim', ratio=RATIO,
+                           crop_dir=str(tmp_path), robot_count=10)
+    return process, {i: window_of(display, 'camera_%d' % i) for i in range(3)}
+
+
 def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch, tmp_path):
-    untouched = tmp_path / 'camera_2_cropper.yaml'
-    untouched.write_text('point_0 : [1, 1]\npoint_1 : [9, 1]\npoint_2 : [9, 9]\n')
-    before = (untouched.read_bytes(), untouched.stat().st_mtime_ns)
     artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
     os.makedirs(artefacts, exist_ok=True)
     with VirtualDisplay() as display:
         launch.env['DISPLAY'] = display.name
         try:
-            process = launch.start('tycho_launchers', 'cropper_calibration.launch', camera='sim', ratio=RATIO,
-                                   crop_dir=str(tmp_path), robot_count=10)
-            windows = {i: window_of(display, 'camera_%d' % i) for i in range(3)}
+            process, windows = calibration(launch, display, tmp_path)
             # Side by side, none hiding another.
             assert len({(x, y) for _, x, y, _, _ in windows.values()}) == 3
             window, wx, wy, width, height = windows[0]
@@ -84,16 +88,34 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
             key(display, window, 'Return')
 
             window = windows[2][0]
-            click(display, window, 50, 50)
-            click(display, window, 300, 50)
+            for x, y in CLICKS[2][:2]:
+                click(display, window, x, y)
             click(display, window, 5, 5, button=3)          # two vertices: says why, stays open
             time.sleep(1.0)
             assert display.run('xdotool', 'search', '--name', 'Tycho cropper: camera_2 ').split() == [window]
             assert process.poll() is None
-            key(display, window, 'Escape')
-            process.wait(60)                                 # ends by itself
+            for x, y in CLICKS[2][2:]:
+                click(display, window, x, y)
+            click(display, window, 5, 5, button=3)
+            assert process.wait(60) == 0                     # ends by itself
+            log = open(process.log_path).read()
+            written = {i: (tmp_path / ('camera_%d_cropper.yaml' % i)).read_bytes() for i in range(3)}
+
+            # Again: Esc in every window (one with vertices clicked) leaves every file as it was.
+            stamps = {i: (tmp_path / ('camera_%d_cropper.yaml' % i)).stat().st_mtime_ns for i in range(3)}
+            process, windows = calibration(launch, display, tmp_path)
+            for x, y in CLICKS[0]:
+                click(display, windows[0][0], x, y)
+            for i in range(3):
+                key(display, windows[i][0], 'Escape')
+            assert process.wait(60) == 0
+            cancelled = open(process.log_path).read()
         finally:
             launch.env.pop('DISPLAY', None)
+    for i in range(3):
+        path = tmp_path / ('camera_%d_cropper.yaml' % i)
+        assert (path.read_bytes(), path.stat().st_mtime_ns) == (written[i], stamps[i])
+        assert 'camera_%d: cancelled' % i in cancelled
 
     # The polygon is drawn on the image: its edges in the line colour, between the clicked vertices.
     shot = shots[0]
@@ -108,14 +130,12 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
     changed = np.abs(shots[0].astype(int) - shots[1].astype(int)).max(axis=2) > 30
     assert changed[~line].sum() > 20, 'the window shows a frozen image'
 
-    for i in (0, 1):
-        written = yaml.safe_load(open(str(tmp_path / ('camera_%d_cropper.yaml' % i))))
+    for i in range(3):
+        vertices = yaml.safe_load(written[i].decode())
         clicks = CLICKS[i][:4]          # camera 1: the fifth vertex was removed with Backspace
-        assert sorted(written) == ['point_%d' % k for k in range(4)]
+        assert sorted(vertices) == ['point_%d' % k for k in range(4)]
         for k, (x, y) in enumerate(clicks):
-            u, v = written['point_%d' % k]
+            u, v = vertices['point_%d' % k]
             assert abs(u - round(x / RATIO)) <= 1 and abs(v - round(y / RATIO)) <= 1, (i, k, u, v)
-    assert (untouched.read_bytes(), untouched.stat().st_mtime_ns) == before
-    log = open(process.log_path).read()
     assert 'camera_2: cannot close: a polygon needs at least 3 vertices (it has 2)' in log
-    assert 'camera_2: cancelled' in log and 'Cropper calibration done' in log
+    assert 'Cropper calibration done' in log and 'Cropper calibration done' in cancelled

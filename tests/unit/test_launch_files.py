@@ -136,3 +136,13 @@ def test_cropper_calibration_launch():
     real = load('cropper_calibration.launch')
     assert real.params['/camera_2/calibrator/ratio'].value == 0.8
     assert {'/camera_%d/camera' % i for i in range(3)} <= {n.namespace + n.name for n in real.nodes}
+
+
+def test_aruco_record_launch():
+    config = load('aruco_record.launch', duration=12, output_dir='/tmp/a', prefix='sheet')
+    (recorder,) = config.nodes
+    assert (recorder.package, recorder.type, recorder.required) == ('tycho_recorder', 'recorder_node', True)
+    assert config.params['/aruco_recorder/duration'].value == 12
+    assert config.params['/aruco_recorder/output_dir'].value == '/tmp/a'
+    assert config.params['/aruco_recorder/video_topics'].value == []
+    assert '/aruco_recorder/state' in config.params['/aruco_recorder/summary_topics'].value

@@ -30,6 +30,7 @@
   <arg name="record_video" default="true" doc="record: false leaves out the video bag (raw images of camera 2)"/>
   <arg name="min_free_gb" default="30" doc="record: GB that must stay free in record_dir"/>
   <!-- Simulated arena only. -->
+  <arg name="scenario" default="robots" doc="sim: robots (e-pucks moving) | dictionary (all 50 tags on a sheet, for the ArUco analysis) | static"/>
   <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
   <arg name="seed" default="0" doc="sim: random seed"/>
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
@@ -41,7 +42,7 @@
   <arg name="far_jump_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen again elsewhere"/>
 
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
-    <arg name="scenario" value="robots"/>
+    <arg name="scenario" value="$(arg scenario)"/>
     <arg name="robot_count" value="$(arg robot_count)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realism" value="$(arg realism)"/>

@@ -20,16 +20,16 @@ from tycho_common.checks import Problem
 
 SUMMARY_TOPICS = ['/camera_([0-9]+)/camera/image_rect_color/compressed', '/camera_([0-9]+)/camera/camera_info',
                   '/epuck_(.*)/odometry/filtered', '/camera_([0-9]+)/tracker/positions_stamped',
-                  '/camera_([0-9]+)/epuck_([0-9]+)/odom']
+                  '/camera_([0-9]+)/epuck_([0-9]+)/odom', '/camera_([0-9]+)/view', '/recorder/state']
 VIDEO_TOPICS = ['/camera_2/camera/image_rect_color', '/camera_([0-9]+)/camera/camera_info']
 _PR_SET_PDEATHSIG = 1
 
 
-def bag_paths(directory, when):
+def bag_paths(directory, when, prefix='tycho-experiment'):
     """(summary, video) bag paths in `directory` for a recording started at `when` (time.struct_time):
     one timestamp for both (the original took two and could differ by a second)."""
     stamp = time.strftime('%Y%m%d-%H%M%S', when)
-    return tuple(os.path.join(directory, 'tycho-experiment-%s-%s.bag' % (stamp, kind)) for kind in ('summary', 'video'))
+    return tuple(os.path.join(directory, '%s-%s-%s.bag' % (prefix, stamp, kind)) for kind in ('summary', 'video'))
 
 
 def matching(patterns, topics):

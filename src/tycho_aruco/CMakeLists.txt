@@ -1,0 +1,9 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(tycho_aruco)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+catkin_package()
+
+catkin_install_python(PROGRAMS scripts/aruco_analysis.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,0 +1,129 @@
+"""The analysis bags: which files of a directory are bags, and what one holds per camera.
+
+A bag holds, per camera k, `/camera_k/tracker/positions_stamped` (the frames), `/camera_k/epuck_<j>/odom`
+(its detections) and, when recorded, `/camera_k/view` (its calibrated view outline). Topic names are
+parsed whole (any camera index, any tag ID), not by character offset as the original did."""
+import collections
+import os
+import re
+
+import numpy as np
+
+from tycho_aruco.rates import CameraRecord
+
+FRAMES_TOPIC = re.compile(r'^/(camera_[0-9]+)/tracker/positions_stamped$')
+DETECTION_TOPIC = re.compile(r'^/(camera_[0-9]+)/epuck_([0-9]+)/odom$')
+VIEW_TOPIC = re.compile(r'^/(camera_[0-9]+)/view$')
+
+BagContents = collections.namedtuple('BagContents', 'name duration cameras settled confirmed')
+BagContents.__doc__ = """name (file name), duration (s), cameras ({camera: CameraRecord} of every camera in the
+bag, counted from when every topic was recorded), settled ({camera: s of its frames left out at the
+start}), confirmed (whether that moment is the Tycho recorder's confirmed start, recorded in the bag on
+its state topic, rather than estimated)."""
+RECORDER_STATE = 'tycho_msgs/RecorderState'
+
+
+def recorder_span(states):
+    """(start, end) ns of the confirmed recording from the recorder's state messages [(stamp ns, state)]
+    in the bag: the first 'recording', and the first 'stopping' or 'error' after it; None if none."""
+    start = next((t for t, state in states if state == 'recording'), None)
+    if start is None:
+        return None
+    end = next((t for t, state in states if t >= start and state in ('stopping', 'error')), None)
+    return start, end if end is not None else 2 ** 62
+SUBSCRIPTION_GAP = 0.5e9   # ns: rosbag subscribes in one burst; a first pose after a longer gap is a tag
+#                            the transformer held back (e.g. at the image's edge), not a late subscription
+
+
+def settle_time(first_frame_ids, first_frame, detections):
+    """The stamp (ns) from which the tags the tracker saw in the camera's first frame have their poses
+    in the bag. `rosbag record` subscribes to the ~150 topics one after another: for the first second
+    or so some tags' epuck_<j>/odom are not recorded yet, although the camera published them (they
+    would count as missed). The first poses of those tags come in one burst, as rosbag subscribes: the
+    end of that burst. detections: {tag: (stamps, xy)}."""
+    start = first_frame
+    for first in sorted(int(detections[tag][0][0]) for tag in first_frame_ids if tag in detections):
+        if first - start > SUBSCRIPTION_GAP:
+            break
+        start = max(start, first)
+    return start
+
+
+class BagDirectoryError(ValueError):
+    """A directory that cannot be analysed; the text says why and what to do."""
+
+
+def bag_files(directory):
+    """(bag paths sorted by name, [(path, why skipped)]) of `directory`: files ending in `.bag`; a
+    `.bag.active` file (a recording not closed) is skipped and named; anything else (the analysis' own
+    PDF, PNG and CSV outputs included) is ignored."""
+    if not os.path.isdir(directory):
+        raise BagDirectoryError('%s is not a directory: give the directory of the analysis bags (default '
+                                '../rosbags, relative to where you run it)' % directory)
+    bags, skipped = [], []
+    for name in sorted(os.listdir(directory)):
+        path = os.path.join(directory, name)
+        if not os.path.isfile(path):
+            continue
+        if name.endswith('.bag'):
+            bags.append(path)
+        elif name.endswith('.bag.active'):
+            skipped.append((path, 'still being recorded, or its recorder was killed: if nothing records it, '
+                                  'make a copy and `rosbag reindex` the copy'))
+    return bags, skipped
+
+
+def read_bag(path):
+    """BagContents of the bag at `path` (rosbag's errors propagate: the caller reports and skips)."""
+    import rosbag
+    with rosbag.Bag(path) as bag:
+        info = bag.get_type_and_topic_info().topics
+        duration = bag.get_end_time() - bag.get_start_time() if info else 0.0
+        frames, detections, views, first_ids, states = {}, {}, {}, {}, []
+        wanted = [topic for topic, entry in info.items() if entry.msg_type == RECORDER_STATE]
+        for topic in info:
+            for pattern in (FRAMES_TOPIC, DETECTION_TOPIC, VIEW_TOPIC):
+                match = pattern.match(topic)
+                if match:
+                    wanted.append(topic)
+                    frames.setdefault(match.group(1), [])
+        for topic, msg, _ in bag.read_messages(topics=wanted):
+            if info[topic].msg_type == RECORDER_STATE:
+                states.append((msg.header.stamp.to_nsec(), msg.state))
+                continue
+            match = FRAMES_TOPIC.match(topic)
+            if match:
+                if len(msg.data) >= 2:
+                    stamp = int(msg.data[0]) * 1000000000 + int(msg.data[1])
+                    frames[match.group(1)].append(stamp)
+                    if stamp < first_ids.get(match.group(1), (float('inf'),))[0]:
+                        first_ids[match.group(1)] = (stamp, set(int(i) for i in msg.data[2::9]))
+                continue
+            match = DETECTION_TOPIC.match(topic)
+            if match:
+                position = msg.pose.pose.position
+                detections.setdefault((match.group(1), int(match.group(2))), []).append(
+                    (msg.header.stamp.to_nsec(), position.x, position.y))
+                continue
+            match = VIEW_TOPIC.match(topic)
+            if match and len(msg.polygon.points) >= 3:
+                views[match.group(1)] = np.array([(p.x, p.y) for p in msg.polygon.points])
+    cameras, settled = {}, {}
+    span = recorder_span(sorted(states))
+    for camera in sorted(frames, key=lambda c: int(c.split('_')[1])):
+        own = {}
+        for (name, tag), rows in detections.items():
+            if name == camera:
+                rows.sort()
+                own[tag] = (np.array([r[0] for r in rows], np.int64),     # ns stamps stay integers
+                            np.array([r[1:] for r in rows], np.float64).reshape(-1, 2))
+        stamps = np.unique(np.array(frames[camera], np.int64))
+        if len(stamps):
+            first, ids = first_ids[camera]
+            start, end = span if span else (settle_time(ids, first, own), 2 ** 62)
+            settled[camera] = max(0, start - first) * 1e-9
+            stamps = stamps[(stamps >= start) & (stamps < end)]
+            own = {tag: (s[(s >= start) & (s < end)], xy[(s >= start) & (s < end)]) for tag, (s, xy) in own.items()}
+            own = {tag: value for tag, value in own.items() if len(value[0])}
+        cameras[camera] = CameraRecord(stamps, own, views.get(camera))
+    return BagContents(os.path.basename(path), duration, cameras, settled, span is not None)

@@ -8,9 +8,6 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_common</exec_depend>
   <exec_depend>rosbag</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 </package>

@@ -11,4 +11,11 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>tycho_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosnode</exec_depend>
+  <exec_depend>rospkg</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
 </package>

@@ -4,4 +4,4 @@ project(tycho_launchers)
 find_package(catkin REQUIRED)
 catkin_package()
 
-install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -16,6 +16,5 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>cv_bridge</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
 </package>

@@ -7,8 +7,6 @@
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_common</exec_depend>
-  <exec_depend>tycho_tracker</exec_depend>
-  <exec_depend>tycho_transformer</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

@@ -10,7 +10,7 @@ import time
 import cv2
 
 from tycho_sim.arena import Arena
-from tycho_tracker.aruco import MarkerDetector
+from tycho_common.aruco import MarkerDetector
 
 RATE = 15.0
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tycho_common.probe import TopicRecorder
-from tycho_tracker import aruco
+from tycho_common import aruco
 from tycho_tracker.positions import frame_of_message
 from ros_helpers import EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, image_message, wait_for_subscribers
 

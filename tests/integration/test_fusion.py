@@ -1,13 +1,12 @@
 """The whole system on the simulated arena with the built-in fusion: accuracy of every robot's fused
 pose, and losing camera 2."""
 import math
-import time
 
 import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG
-from tycho_common.probe import TopicRecorder
+from tycho_common.probe import SimClock, TopicRecorder
 from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration
@@ -18,19 +17,25 @@ ROBOTS = 20
 SLOW = {'use_sim_time': 'true', 'real_time_factor': 0.5}
 
 
-def record_run(ros, launch, calibration_dir, seconds, **args):
-    """Runs multi_camera.launch camera:=sim fusion:=builtin; returns (recorded, tracks)."""
+def record_run(ros, launch, calibration_dir, until, **args):
+    """Runs multi_camera.launch camera:=sim fusion:=builtin on simulated time until `until` (simulated s
+    since the start, or None: 15 s after every robot is fused); returns (recorded, tracks)."""
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import CameraInfo
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     topics['/camera_2/camera/camera_info'] = CameraInfo
     recorder = TopicRecorder(ros, topics)
+    clock = SimClock(ros)
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, **args)
     recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 90,
                         'fused output for every robot')
-    time.sleep(seconds)
+    end = clock.now() + 15.0 if until is None else until
+    try:
+        clock.wait_until(end, timeout=(end - clock.now()) / SLOW['real_time_factor'] * 4 + 30)
+    finally:
+        clock.stop()
     recorded = recorder.stop()
     tracks = {j: TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j]) for j in range(ROBOTS)}
     return recorded, tracks
@@ -41,7 +46,7 @@ def fused(recorded, j):
 
 
 def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
-    recorded, tracks = record_run(ros, launch, calibration_dir, 30.0, seed=21, **SLOW)
+    recorded, tracks = record_run(ros, launch, calibration_dir, None, seed=21, **SLOW)
     assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
     positions, yaws = [], []
     for j in range(ROBOTS):
@@ -61,9 +66,9 @@ def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
 
 
 def test_losing_camera_2(ros, launch, calibration_dir):
-    # Simulated seconds: camera 2 off for 10 s, back, then off for 60 s.
-    recorded, tracks = record_run(ros, launch, calibration_dir, 215.0, seed=22,
-                                  camera_outages='[[2,25,35],[2,45,105]]', **SLOW)
+    # Simulated seconds: camera 2 off for 10 s, back, then off for 20 s.
+    recorded, tracks = record_run(ros, launch, calibration_dir, 64.0, seed=22,
+                                  camera_outages='[[2,20,30],[2,40,60]]', **SLOW)
     info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
     gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
     assert len(gaps) == 2, gaps
@@ -86,9 +91,10 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         back = [e[1] for e in errors if on1 + 1.0 < e[0] < off2]
         assert back, j
         returned += back
-        long_outage = [e[1] for e in errors if e[0] > off2 + 1.0]
-        print('tag %2d: max error %.1f mm in the 10 s outage, %.1f mm in the 60 s one' % (
-            j, max(outage) * 1e3, max(long_outage) * 1e3 if long_outage else float('nan')))
+        long_outage = [e[1] for e in errors if off2 + 1.0 < e[0] < off2 + 20.0]
+        assert long_outage and max(long_outage) < 0.05, 'tag %d: %.3f m off in the 20 s outage' % (j, max(long_outage))
+        print('tag %2d: max error %.1f mm in the 10 s outage, %.1f mm in the 20 s one' % (
+            j, max(outage) * 1e3, max(long_outage) * 1e3))
     # From 1 s after camera 2's return, the error is back to the normal level (RMSE ≤ 3 mm, as above).
     print('position RMSE from 1 s after the return: %.2f mm' % (rmse(returned) * 1e3))
     assert rmse(returned) <= 3e-3

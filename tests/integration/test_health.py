@@ -2,7 +2,6 @@
 no camera sees; the terminal status view lists the cameras and the robots; RViz, with the shipped
 configuration under a virtual X server, shows the camera images and the robots where they are."""
 import colorsys
-import math
 import os
 import pty
 import shutil

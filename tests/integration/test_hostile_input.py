@@ -21,9 +21,9 @@ from ros_helpers import (EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, cpu_seconds, imag
                          wait_for_subscribers)
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_sim.evaluation import TruthTrack, fused_errors
-from tycho_tracker import aruco
+from tycho_common import aruco
 from tycho_tracker.positions import encode_positions
-from tycho_transformer.board import board_tag_positions
+from tycho_common.board import board_tag_positions
 
 pytestmark = pytest.mark.integration
 HERE = os.path.dirname(os.path.abspath(__file__))

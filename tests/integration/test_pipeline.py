@@ -42,7 +42,7 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         topics['/%s/tracker/positions_stamped' % cam] = UInt32MultiArray
         topics.update({'/%s/epuck_%d/odom' % (cam, j): Odometry for j in range(50)})
     recorder = TopicRecorder(ros, topics)
-    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', realism=realism,
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', realism=realism, fusion='none',
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11)
     recorder.wait_until(lambda m: all(m['/%s/tracker/positions_stamped' % c] for c in CAMERAS), 90,
                         'the three trackers')

@@ -2,16 +2,13 @@
 pipeline; bags always closed, whatever ends the recorder; the disk threshold."""
 import glob
 import os
-import shutil
-import signal
-import subprocess
 import time
 
 import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG
-from ros_helpers import node_pid, wait_for_subscribers
+from ros_helpers import wait_for_subscribers
 from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration

@@ -8,14 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
-from tycho_tracker import aruco
+from tycho_common import aruco
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SYSTEM_PYTHON = '/usr/bin/python3'
 
 ROUND_TRIP = textwrap.dedent('''
     import numpy as np
-    from tycho_tracker import aruco
+    from tycho_common import aruco
     detector = aruco.MarkerDetector()
     assert detector.size == 50
     image = np.full((200, 300), 255, np.uint8)
@@ -27,22 +27,32 @@ ROUND_TRIP = textwrap.dedent('''
     expected = np.array([[[179.5, 59.5], [243.5, 59.5], [243.5, 123.5], [179.5, 123.5]],
                          [[59.5, 49.5], [139.5, 49.5], [139.5, 129.5], [59.5, 129.5]]])
     assert np.abs(corners[order] - expected).max() < 0.6, corners
-    print(aruco._NEW_API)
+    print('api', 'ArucoDetector' if aruco._NEW_API else 'legacy')
 ''')
 
 
-def test_round_trip_on_this_opencv():
+def opencv_at_least(version, wanted):
+    return tuple(int(v) for v in version.split('.')[:2]) >= wanted
+
+
+def test_round_trip_on_this_opencv(capsys):
     exec(compile(ROUND_TRIP, 'round_trip', 'exec'), {})
+    # OpenCV 4.7 moved detection into cv2.aruco.ArucoDetector: the adapter must have taken that path here.
+    expected = 'ArucoDetector' if opencv_at_least(cv2.__version__, (4, 7)) else 'legacy'
+    assert capsys.readouterr().out.split() == ['api', expected]
 
 
 def test_round_trip_on_the_system_opencv():
-    probe = subprocess.run([SYSTEM_PYTHON, '-c', 'import cv2; print(hasattr(cv2, "aruco"))'],
+    probe = subprocess.run([SYSTEM_PYTHON, '-c', 'import cv2; print(hasattr(cv2, "aruco"), cv2.__version__)'],
                            capture_output=True, text=True, env={'PATH': '/usr/bin'})
-    if probe.stdout.strip() != 'True':
+    if not probe.stdout.startswith('True'):
         pytest.skip('the system python3 has no OpenCV with aruco')
-    env = {'PATH': '/usr/bin', 'PYTHONPATH': os.path.join(WORKSPACE, 'src', 'tycho_tracker', 'src')}
+    version = probe.stdout.split()[1]
+    env = {'PATH': '/usr/bin', 'PYTHONPATH': os.path.join(WORKSPACE, 'src', 'tycho_common', 'src')}
     result = subprocess.run([SYSTEM_PYTHON, '-c', ROUND_TRIP], capture_output=True, text=True, env=env)
     assert result.returncode == 0, result.stderr
+    # Debian 12's 4.6 and Noetic's 4.2: the legacy functions.
+    assert result.stdout.split() == ['api', 'ArucoDetector' if opencv_at_least(version, (4, 7)) else 'legacy']
 
 
 def test_defaults_are_the_originals_five_changes():

@@ -127,7 +127,7 @@ def test_missing_topics_zero_frames_broken_bags_and_identical_reruns(tmp_path, c
     # In view: tag 6 was placed (by camera 2, in frame 0) for frames 0 and 1 only; every camera saw it there.
     assert 'two.bag,mean,5,,,0.333333,,,0.333333' in csv and 'two.bag,mean,6,,,0.111111,,,0.166667' in csv
     assert 'two.bag,camera_2,6,3,1,0.333333,2,1,0.500000' in csv
-    ranked = lines[lines.index([l for l in lines if l.startswith('Tags by detection rate, best')][0]) + 1]
+    ranked = lines[[k for k, line in enumerate(lines) if line.startswith('Tags by detection rate, best')][0] + 1]
     assert ranked.split()[:2] == ['5', '6'] and ranked.split()[2:] == ['0', '1', '2', '3', '4', '7']
     for stem in ('one.bag', 'two.bag', 'epuck_detection_rates', 'epuck_detection_rates_in_view'):
         for ext in ('.pdf', '.png'):

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from tycho_tracker.positions import PositionsFrame
-from tycho_transformer.board import board_tag_positions
+from tycho_common.board import board_tag_positions
 from tycho_transformer.calibration import (BoardCalibration, board_centres, calibration_file,
                                            calibration_yaml, fit_board, fit_problem)
 from tycho_transformer.transform import Calibration, arena_from_pixels

@@ -4,8 +4,8 @@ import cv2
 import numpy as np
 
 from tycho_sim.arena import Arena
-from tycho_tracker import aruco
-from tycho_tracker.aruco import MarkerDetector
+from tycho_common import aruco
+from tycho_common.aruco import MarkerDetector
 from tycho_tracker.edges import corners_from_edges
 
 

@@ -3,7 +3,6 @@ check and the closing check."""
 import os
 import time
 
-import pytest
 
 from tycho_recorder.recording import (SUMMARY_TOPICS, VIDEO_TOPICS, bag_paths, disk_problem, finish_bag, matching,
                                       record_command)

@@ -10,7 +10,7 @@ import yaml
 
 from tycho_sim.arena import Arena
 from tycho_sim.world import MARKER_SIZE, TAG_SIZE
-from tycho_tracker.aruco import MarkerDetector
+from tycho_common.aruco import MarkerDetector
 from tycho_tracker.tracker import MarkerTracker
 
 # The pipeline's detector settings (the tracker's defaults are the original's, which miss 16 px markers
@@ -72,6 +72,18 @@ def test_same_seed_same_frames():
         assert np.array_equal(fa, fb)
 
 
+def test_a_frame_is_the_same_whatever_was_rendered_before():
+    """The noise is keyed to (seed, camera, frame): a camera that starts being watched late (the node
+    renders only for subscribers) shows the frames it would have shown anyway."""
+    arena = Arena(robot_ids=range(5), seed=4)
+    renderer = arena.renderers[1]
+    watched_late = renderer.render(arena.scene, 7)
+    for k in range(7):
+        renderer.render(arena.scene, k)
+    assert np.array_equal(renderer.render(arena.scene, 7), watched_late)
+    assert not np.array_equal(renderer.render(arena.scene, 8), watched_late)
+
+
 def test_misreads_on_purpose_show_in_one_camera_only():
     from tycho_sim.misreads import decoys, misread_rng
     arena = Arena(scenario='robots', robot_ids=range(10), seed=3, realism='clean')
@@ -81,7 +93,7 @@ def test_misreads_on_purpose_show_in_one_camera_only():
     truths = {t.tag_id: t for t in arena.ground_truth()}
 
     def detections(extra):
-        ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, extra), cv2.COLOR_BGR2GRAY))
+        ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, 0, extra), cv2.COLOR_BGR2GRAY))
         return {int(i): c.mean(axis=0) for i, c in zip(ids, corners)}
     plain = detections([])
     assert set(plain) == set(range(10))
@@ -93,7 +105,7 @@ def test_misreads_on_purpose_show_in_one_camera_only():
     assert np.hypot(*(seen[new_id] - plain[covered])) < 1.0
     (far,) = decoys(arena.scene, camera, misread_rng(0, 2, 6), wrong_id_rate=0.0, far_jump_rate=1.0)
     tag_id = far.tags[0].tag_id
-    ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, [far]), cv2.COLOR_BGR2GRAY))
+    ids, corners = tracker.markers(cv2.cvtColor(renderer.render(arena.scene, 0, [far]), cv2.COLOR_BGR2GRAY))
     assert ids.tolist().count(tag_id) == 2                   # the robot's own tag, and its copy far away
     assert truths[tag_id].tag_id == tag_id
     assert decoys(arena.scene, camera, misread_rng(0, 2, 7), 0.0, 0.0) == []

@@ -1,10 +1,12 @@
-"""Robots walk without overlapping or leaving the area; scenarios put the right tags in place."""
+"""Robots walk without overlapping or leaving the area; scenarios put the right tags in place; the board
+is the spec's."""
 import math
 
 import numpy as np
+import pytest
 
 from tycho_sim.world import EPUCK_RADIUS, MAX_SPEED, ROBOT_CLEARANCE, build_scene
-from tycho_transformer.board import CALIBRATION_TAG_IDS, GRID_DIM
+from tycho_common.board import CALIBRATION_TAG_IDS, GRID_DIM
 
 
 def test_random_walk_stays_inside_apart_and_below_top_speed():
@@ -58,3 +60,17 @@ def test_misread_tally_and_first_detection_delays():
     assert first_detection_delays(frames, published, known=0) == [1, 3]
     # Tag 3 in view from the start of the recording: no appearance.
     assert first_detection_delays(frames, published) == [3]
+
+
+def test_the_board_is_the_specs_written_out():
+    """Independent of tycho_common.board's own formula (the simulator and the calibrator both use it, so a
+    wrong definition would pass everything else): spec §3.2, the nine tags written out, metres."""
+    from tycho_common.board import board_tag_positions
+    d = 0.15 / 2 ** 0.5
+    spec = {38: (0.0, 0.0), 17: (0.15, 0.0), 37: (d, d), 23: (0.0, 0.15), 31: (-d, d), 40: (-0.15, 0.0),
+            22: (-d, -d), 10: (0.0, -0.15), 45: (d, -d)}
+    positions = board_tag_positions()
+    assert sorted(positions) == sorted(spec)
+    for tag, (x, y) in spec.items():
+        assert positions[tag] == pytest.approx((x, y), abs=1e-12), tag
+    assert CALIBRATION_TAG_IDS == (38, 17, 37, 23, 31, 40, 22, 10, 45) and GRID_DIM == 0.15

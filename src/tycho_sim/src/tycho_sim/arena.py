@@ -57,6 +57,7 @@ class Arena(object):
         self.area_size, self.cameras = load_layout(layout_path, resolution)
         self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
         self.renderers = [CameraRenderer(cam, realism, seed * 1000 + i) for i, cam in enumerate(self.cameras)]
+        self.frame = 0
 
     @property
     def time(self):
@@ -64,10 +65,11 @@ class Arena(object):
 
     def step(self, dt):
         self.scene.step(dt)
+        self.frame += 1
 
     def render(self):
-        """One bgr8 image per camera, in camera order."""
-        return [renderer.render(self.scene) for renderer in self.renderers]
+        """One bgr8 image per camera, in camera order: frame `self.frame` (the steps taken)."""
+        return [renderer.render(self.scene, self.frame) for renderer in self.renderers]
 
     def ground_truth(self):
         return self.scene.ground_truth(self.cameras)

@@ -13,7 +13,7 @@ import math
 import cv2
 import numpy as np
 
-from tycho_tracker import aruco
+from tycho_common import aruco
 from tycho_sim.world import EPUCK_RADIUS, MARKER_SIZE, TAG_HEIGHT, TAG_SIZE, BOARD_SIZE, \
     dictionary_sheet_size, rotation
 
@@ -127,7 +127,8 @@ class CameraRenderer(object):
     def __init__(self, camera, realism, seed, dictionary_name=aruco.DEFAULT_DICTIONARY):
         self.camera = camera
         self.realism = realism
-        self.rng = np.random.default_rng(seed)
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)        # the fixed parts: noise bank, lamps, floor speckle
         self.dictionary = aruco.get_dictionary(dictionary_name)
         self.affine = camera.world_to_pixel_affine(TAG_HEIGHT)
         self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)
@@ -209,16 +210,18 @@ class CameraRenderer(object):
             self._textures[body.layers] = (texture, origin, TEXEL * factor)
         return self._textures[body.layers]
 
-    def render(self, scene, extra_bodies=()):
-        """One bgr8 frame of `scene` at its current time, with `extra_bodies` drawn over it (misreads
-        on purpose, tycho_sim.misreads)."""
-        noise_index = int(self.rng.integers(len(self.noise)))
+    def render(self, scene, frame_index, extra_bodies=()):
+        """Frame `frame_index` (a bgr8 image) of `scene` at its current time, with `extra_bodies` drawn
+        over it (misreads on purpose, tycho_sim.misreads). Its noise is drawn from (seed, frame_index):
+        the same frame whichever frames were rendered before (a camera renders only when watched)."""
+        rng = np.random.default_rng((self.seed, frame_index))
+        noise_index = int(rng.integers(len(self.noise)))
         frame = self.backgrounds[noise_index].copy()
         for body in list(scene.bodies) + list(extra_bodies):
-            self._draw_body(frame, self.noise[noise_index], body)
+            self._draw_body(frame, self.noise[noise_index], body, rng)
         return frame
 
-    def _draw_body(self, frame, noise, body):
+    def _draw_body(self, frame, noise, body, rng):
         cam, fx = self.camera, self.realism
         a2, at = self.affine[:, :2], self.affine[:, 2]
         cu, cv = a2 @ (body.x, body.y) + at
@@ -245,7 +248,7 @@ class CameraRenderer(object):
         # Where the body covers the frame (alpha), its picture replaces the background, with its own
         # sensor noise: a patch of the noise bank at a random place, so no two views share it.
         h, w = y1 - y0, x1 - x0
-        ny, nx = int(self.rng.integers(noise.shape[0] - h + 1)), int(self.rng.integers(noise.shape[1] - w + 1))
+        ny, nx = int(rng.integers(noise.shape[0] - h + 1)), int(rng.integers(noise.shape[1] - w + 1))
         under = frame[box].astype(np.float32)
         out = under * (1.0 - acc[..., 3:]) + acc[..., :3] * self.gain255[box] \
             + acc[..., 3:] * noise[ny:ny + h, nx:nx + w]

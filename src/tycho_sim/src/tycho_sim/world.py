@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from tycho_transformer.board import CALIBRATION_TAG_IDS, board_tag_positions
+from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 
 TAG_HEIGHT = 0.14          # m, tag above the floor (e-puck with omni-vision module)
 MARKER_SIZE = 0.04         # m, black-bordered ArUco marker

@@ -2,7 +2,7 @@
 from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import CAMERA_HEALTH_PARAMS
 from tycho_common.params import Param, positive, read_params
-from tycho_tracker import aruco
+from tycho_common import aruco
 from tycho_tracker.edges import corners_from_edges
 from tycho_tracker.positions import SUBPIXELS, positions_message
 

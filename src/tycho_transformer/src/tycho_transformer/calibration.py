@@ -17,7 +17,7 @@ import yaml
 
 from tycho_common.checks import Problem
 from tycho_common.paths import package_dir
-from tycho_transformer.board import CALIBRATION_TAG_IDS, GRID_DIM, board_tag_positions
+from tycho_common.board import CALIBRATION_TAG_IDS, GRID_DIM, board_tag_positions
 from tycho_transformer.transform import Calibration, arena_from_pixels
 
 

@@ -46,7 +46,8 @@ def test_rates_from_recorded_bags_match_what_each_camera_saw(ros, launch, calibr
     names = sorted(n for n in os.listdir(str(bags)) if n.endswith('.bag'))    # beside them: the recorders' logs
     assert len(names) == BAGS
     for name in names:
-        assert any(line.startswith('[') and name in line and 'frames camera_0' in line for line in text.splitlines())
+        assert any(line.startswith('[') and name in line and 'frames camera_0' in line and
+                   "counted from the recorder's confirmed start" in line for line in text.splitlines())
     rows = list(csv.DictReader(open(str(output / 'epuck_detection_rates.csv'))))
 
     _, cameras = load_layout()

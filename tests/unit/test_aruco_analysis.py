@@ -202,3 +202,20 @@ def test_a_bag_of_the_tycho_recorder_counts_from_its_confirmed_start(tmp_path):
     assert rates.frames == 14 and rates.detected.tolist() == [14]          # frames 3 … 16
     status, text = run([str(tmp_path), '--tags', '4'])
     assert "counted from the recorder's confirmed start (camera_0 0.2 s in)" in text
+
+
+def test_a_recorder_that_never_confirmed_its_start_is_said(tmp_path):
+    from tycho_msgs.msg import RecorderState
+    path = str(tmp_path / 'failed.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        for k, state, reason in ((0, 'starting', 'waiting'), (9, 'stopping', 'the recorders did not subscribe within 15 s')):
+            msg = RecorderState(state=state, reason=reason)
+            msg.header.stamp = rospy.Time(T0) + rospy.Duration(k / 15.0)
+            bag.write('/aruco_recorder/state', msg, msg.header.stamp)
+        for k in range(10):
+            stamp = rospy.Time(T0) + rospy.Duration(k / 15.0)
+            bag.write('/camera_0/tracker/positions_stamped', UInt32MultiArray(data=[stamp.secs, stamp.nsecs]), stamp)
+    contents = read_bag(path)
+    assert not contents.confirmed and 'did not subscribe' in contents.recorder_problem
+    status, text = run([str(tmp_path), '--tags', '4'])
+    assert 'its recorder never confirmed the start (the recorders did not subscribe within 15 s): record it again' in text

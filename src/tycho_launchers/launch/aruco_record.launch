@@ -12,12 +12,14 @@
   <arg name="output_dir" default="$(env HOME)/rosbags" doc="directory of the bags (made if missing)"/>
   <arg name="prefix" default="aruco" doc="bag names: PREFIX-YYYYmmdd-HHMMSS-summary.bag"/>
   <arg name="min_free_gb" default="1" doc="GB that must stay free in output_dir (a 60 s bag is about 10 MB)"/>
+  <arg name="start_timeout" default="60" doc="s for rosbag to subscribe to the ~150 topics (over 15 s on a busy 2-core machine)"/>
   <node pkg="tycho_recorder" type="recorder_node" name="aruco_recorder" output="screen" required="true"
         clear_params="true">
     <param name="duration" value="$(arg duration)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="bag_prefix" value="$(arg prefix)"/>
     <param name="min_free_gb" value="$(arg min_free_gb)"/>
+    <param name="start_timeout" value="$(arg start_timeout)"/>
     <rosparam param="summary_topics">['/camera_([0-9]+)/tracker/positions_stamped', '/camera_([0-9]+)/epuck_([0-9]+)/odom', '/camera_([0-9]+)/view', '/aruco_recorder/state']</rosparam>
     <rosparam param="video_topics">[]</rosparam>
   </node>

@@ -89,6 +89,8 @@ def analyse(args, out=sys.stdout):
         no_view = [c for c, r in per_camera.items() if r.frames and r.frames_in_view is None]
         notes = ''
         late = ['%s %.1f s' % (c, s) for c, s in sorted(contents.settled.items()) if s > 0]
+        if contents.recorder_problem:
+            notes += '; its recorder never confirmed the start (%s): record it again' % contents.recorder_problem[:200]
         if contents.confirmed:
             notes += '; counted from the recorder\'s confirmed start%s' % (' (%s in)' % ', '.join(late) if late else '')
         elif late:

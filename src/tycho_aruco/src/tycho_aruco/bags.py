@@ -15,11 +15,12 @@ FRAMES_TOPIC = re.compile(r'^/(camera_[0-9]+)/tracker/positions_stamped$')
 DETECTION_TOPIC = re.compile(r'^/(camera_[0-9]+)/epuck_([0-9]+)/odom$')
 VIEW_TOPIC = re.compile(r'^/(camera_[0-9]+)/view$')
 
-BagContents = collections.namedtuple('BagContents', 'name duration cameras settled confirmed')
+BagContents = collections.namedtuple('BagContents', 'name duration cameras settled confirmed recorder_problem')
 BagContents.__doc__ = """name (file name), duration (s), cameras ({camera: CameraRecord} of every camera in the
 bag, counted from when every topic was recorded), settled ({camera: s of its frames left out at the
 start}), confirmed (whether that moment is the Tycho recorder's confirmed start, recorded in the bag on
-its state topic, rather than estimated)."""
+its state topic, rather than estimated), recorder_problem (the recorder's reason when its bag holds its
+state but no confirmed start: it failed to start, or None)."""
 RECORDER_STATE = 'tycho_msgs/RecorderState'
 
 
@@ -89,7 +90,7 @@ def read_bag(path):
                     frames.setdefault(match.group(1), [])
         for topic, msg, _ in bag.read_messages(topics=wanted):
             if info[topic].msg_type == RECORDER_STATE:
-                states.append((msg.header.stamp.to_nsec(), msg.state))
+                states.append((msg.header.stamp.to_nsec(), msg.state, msg.reason))
                 continue
             match = FRAMES_TOPIC.match(topic)
             if match:
@@ -109,7 +110,7 @@ def read_bag(path):
             if match and len(msg.polygon.points) >= 3:
                 views[match.group(1)] = np.array([(p.x, p.y) for p in msg.polygon.points])
     cameras, settled = {}, {}
-    span = recorder_span(sorted(states))
+    span = recorder_span([(t, state) for t, state, _ in sorted(states)])
     for camera in sorted(frames, key=lambda c: int(c.split('_')[1])):
         own = {}
         for (name, tag), rows in detections.items():
@@ -126,4 +127,7 @@ def read_bag(path):
             own = {tag: (s[(s >= start) & (s < end)], xy[(s >= start) & (s < end)]) for tag, (s, xy) in own.items()}
             own = {tag: value for tag, value in own.items() if len(value[0])}
         cameras[camera] = CameraRecord(stamps, own, views.get(camera))
-    return BagContents(os.path.basename(path), duration, cameras, settled, span is not None)
+    problem = None
+    if states and span is None:
+        problem = next((reason for _, state, reason in sorted(states) if state in ('stopping', 'error')), 'no start')
+    return BagContents(os.path.basename(path), duration, cameras, settled, span is not None, problem)

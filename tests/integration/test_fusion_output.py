@@ -85,10 +85,13 @@ def test_fast_path_messages_are_what_rospy_subscribers_receive_and_a_stuck_one_b
         assert time.time() < deadline + 10
         time.sleep(0.05)
     recorder.clear()
+    # 500 ticks a second (17 times the fusion's rate): the stuck socket fills within seconds, and the
+    # test's own rospy subscribers keep up on a loaded machine (a free-running burst made them drop).
     start, ticks = time.time(), 0
     while ticks < 3000 or (output.missed == 0 and ticks < 30000):
         output.publish(estimates(2000.0 + ticks / 30.0))
         ticks += 1
+        time.sleep(max(0.0, start + ticks / 500.0 - time.time()))
     took = time.time() - start
     recorder.wait_until(lambda m: len(m['/epuck_7/odometry/filtered']) == ticks, 30, 'every output of tag 7')
     print('%d ticks with a stuck subscriber: %.2f s; it missed %d messages' % (ticks, took, output.missed))

@@ -146,3 +146,9 @@ def test_aruco_record_launch():
     assert config.params['/aruco_recorder/output_dir'].value == '/tmp/a'
     assert config.params['/aruco_recorder/video_topics'].value == []
     assert '/aruco_recorder/state' in config.params['/aruco_recorder/summary_topics'].value
+
+
+def test_the_trackers_search():
+    assert load('multi_camera.launch', camera='sim', fusion='none').params['/camera_1/tracker/search'].value == 'full'
+    regions = load('multi_camera.launch', camera='sim', fusion='none', search='regions')
+    assert all(regions.params['/camera_%d/tracker/search' % i].value == 'regions' for i in range(3))

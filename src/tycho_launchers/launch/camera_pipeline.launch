@@ -8,6 +8,7 @@
   <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the transformer reads tracker/positions_subpixel"/>
+  <arg name="search" default="full" doc="the tracker's search: full | regions"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
@@ -19,6 +20,7 @@
   </node>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="$(arg crop)"/>
+    <param name="search" value="$(arg search)"/>
     <param if="$(arg crop)" name="crop_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>

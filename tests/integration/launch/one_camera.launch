@@ -1,6 +1,7 @@
 <launch>
   <!-- Test fixture: camera 0's tracker and transformer, fed by the test itself. -->
   <arg name="calibration_dir"/>
+  <arg name="search" default="full" doc="the tracker's search: full | regions"/>
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch">
     <arg name="index" value="0"/>
     <arg name="camera" value="sim"/>
@@ -10,5 +11,6 @@
     <arg name="yaw_estimate" value="top_edge"/>
     <arg name="subpixel_corners" value="false"/>
     <arg name="id_confirmation" value="false"/>
+    <arg name="search" value="$(arg search)"/>
   </include>
 </launch>

@@ -1,10 +1,11 @@
 """What the tracker node does with one image, and its parameters."""
 from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import CAMERA_HEALTH_PARAMS
-from tycho_common.params import Param, positive, read_params
+from tycho_common.params import Param, one_of, positive, read_params
 from tycho_common import aruco
 from tycho_tracker.edges import corners_from_edges
 from tycho_tracker.positions import SUBPIXELS, positions_message
+from tycho_tracker.regions import RegionSearch, detect_in_boxes
 
 
 def _dictionary(name):
@@ -28,6 +29,11 @@ TRACKER_PARAMS = (
     Param('edge_refinement', False, bool, 'true: refine each marker\'s corners from lines fitted to its '
           'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
           'OpenCV\'s corners, as the original'),
+    Param('search', 'full', str, 'regions: around each tag\'s predicted position, plus one of ~search_bands '
+          'bands of the image per frame (a new tag is found within ~search_bands frames); full: the whole image '
+          'every frame, as the original', one_of('regions', 'full')),
+    Param('search_bands', 4, int, 'with ~search regions: bands the image is cut into, one searched per frame',
+          positive),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
@@ -52,11 +58,15 @@ def detector_overrides(has_param, get_param):
 
 
 class MarkerTracker(object):
-    """Markers of one grey image: detection, then (with `edge_refinement`) corners from the edges."""
+    """Markers of one camera's grey images: detection (in the whole image, or with `search` 'regions'
+    around the tags' predicted positions and one band of the image per frame: tycho_tracker.regions),
+    then (with `edge_refinement`) corners from the edges."""
 
-    def __init__(self, dictionary=aruco.DEFAULT_DICTIONARY, detector_overrides=None, edge_refinement=False):
+    def __init__(self, dictionary=aruco.DEFAULT_DICTIONARY, detector_overrides=None, edge_refinement=False,
+                 search='full', search_bands=4):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
+        self.regions = RegionSearch(search_bands) if search == 'regions' else None
 
     @classmethod
     def from_config(cls, config):
@@ -64,17 +74,21 @@ class MarkerTracker(object):
         launch files' tracker_detector.yaml)."""
         config = dict(config)
         params = read_params(TRACKER_PARAMS, lambda name, default: config.pop(name, default))
-        return cls(params['dictionary'], config, params['edge_refinement'])
+        return cls(params['dictionary'], config, params['edge_refinement'], params['search'], params['search_bands'])
 
-    def markers(self, grey):
-        """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the grey image."""
-        ids, corners = self.detector.detect(grey)
+    def markers(self, grey, t=0.0):
+        """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the grey image taken at `t` (s)."""
+        if self.regions is None:
+            ids, corners = self.detector.detect(grey)
+        else:
+            ids, corners = detect_in_boxes(self.detector.detect, grey, self.regions.boxes(t, grey.shape[1], grey.shape[0]))
+            self.regions.update(t, ids, corners)
         if self.edge_refinement:
             corners = corners_from_edges(grey, corners)
         return ids, corners
 
     def messages(self, grey, secs, nsecs):
         """(positions_stamped, positions_subpixel) messages of the grey image stamped (secs, nsecs)."""
-        ids, corners = self.markers(grey)
+        ids, corners = self.markers(grey, secs + nsecs * 1e-9)
         return (positions_message(secs, nsecs, ids, corners),
                 positions_message(secs, nsecs, ids, corners, SUBPIXELS))

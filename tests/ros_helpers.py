@@ -132,3 +132,32 @@ class VirtualDisplay(object):
         self.process.terminate()
         self.process.wait(10)
         return False
+
+
+def calibrated_sim_session(node_name):
+    """Context manager for the benchmarks: a private roscore with this process as node `node_name` and
+    the simulated cameras calibrated; gives (rospy, launches, home directory, calibration directory) and
+    stops every launch and the roscore at the end."""
+    import contextlib
+    import os
+    import tempfile
+
+    from tycho_common.processes import Launches, start_roscore, stop_group
+
+    @contextlib.contextmanager
+    def session():
+        with tempfile.TemporaryDirectory(prefix='tycho-bench-') as home:
+            core, env = start_roscore(home)
+            import rospy
+            rospy.init_node(node_name, anonymous=True, disable_signals=True)
+            launches = Launches(env, home)
+            calibration = os.path.join(home, 'calibration')
+            try:
+                launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
+                               calibration_dir=calibration).wait(600)
+                launches.stop_all()
+                yield rospy, launches, home, calibration
+            finally:
+                launches.stop_all()
+                stop_group(core)
+    return session()

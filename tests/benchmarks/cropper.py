@@ -9,14 +9,12 @@ both runs detect the same tags. Also what an image_cropped consumer costs the cr
 import argparse
 import os
 import sys
-import tempfile
 import time
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from ros_helpers import cpu_seconds, node_pid  # noqa: E402
-from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
+from ros_helpers import calibrated_sim_session, cpu_seconds, node_pid  # noqa: E402
 from tycho_cropper.polygon import polygon_yaml  # noqa: E402
 
 BORDER = [(20, 20), (1599, 20), (1599, 1199), (20, 1199)]
@@ -46,49 +44,37 @@ def main():
     parser.add_argument('--seconds', type=float, default=40.0, help='wall seconds of each measurement')
     parser.add_argument('--speed', type=float, default=0.5, help='real_time_factor of the arena (simulated time)')
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory(prefix='tycho-bench-') as home:
-        core, env = start_roscore(home)
-        import rospy
+    with calibrated_sim_session('cropper_benchmark') as (rospy, launches, home, calibration):
         from sensor_msgs.msg import Image
-        rospy.init_node('cropper_benchmark', anonymous=True, disable_signals=True)
-        launches = Launches(env, home)
-        calibration = os.path.join(home, 'calibration')
         for camera in CAMERAS:
             with open(os.path.join(home, '%s_cropper.yaml' % camera), 'w') as stream:
                 stream.write(polygon_yaml(BORDER))
-        try:
-            launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                           calibration_dir=calibration).wait(600)
+        results = {}
+        for crop in ('false', 'true'):
+            launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', crop=crop,
+                           crop_dir=home, calibration_dir=calibration, real_time_factor=args.speed,
+                           use_sim_time='true')
+            time.sleep(25.0)
+            nodes = ['tracker'] + (['cropper'] if crop == 'true' else [])
+            results[crop] = measure(rospy, args.seconds, nodes)
+            if crop == 'true':
+                consumer = rospy.Subscriber('/camera_0/image_cropped', Image, lambda m: None, queue_size=1,
+                                            buff_size=64 << 20)
+                time.sleep(3.0)
+                served = measure(rospy, args.seconds / 2, ['cropper'])
+                consumer.unregister()
             launches.stop_all()
-            results = {}
-            for crop in ('false', 'true'):
-                launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', crop=crop,
-                               crop_dir=home, calibration_dir=calibration, real_time_factor=args.speed,
-                               use_sim_time='true')
-                time.sleep(25.0)
-                nodes = ['tracker'] + (['cropper'] if crop == 'true' else [])
-                results[crop] = measure(rospy, args.seconds, nodes)
-                if crop == 'true':
-                    consumer = rospy.Subscriber('/camera_0/image_cropped', Image, lambda m: None, queue_size=1,
-                                                buff_size=64 << 20)
-                    time.sleep(3.0)
-                    served = measure(rospy, args.seconds / 2, ['cropper'])
-                    consumer.unregister()
-                launches.stop_all()
-            print('arena at %.2f × real time, 20 robots; CPU per processed frame (tracker + cropper node)' % args.speed)
-            for camera in CAMERAS:
-                costs = {}
-                for crop, (used, done) in results.items():
-                    costs[crop] = 1e3 * used[camera] / max(done[camera], 1)
-                print('%s: crop:=false %.1f ms (%d frames), crop:=true %.1f ms (%d frames): %+.1f %%' % (
-                    camera, costs['false'], results['false'][1][camera], costs['true'], results['true'][1][camera],
-                    100.0 * (costs['true'] / costs['false'] - 1)))
-            used, _ = served
-            print('cropper node of camera_0 serving image_cropped to one consumer: %.0f %% of one core'
-                  % (100.0 * used['camera_0'] / (args.seconds / 2)))
-        finally:
-            launches.stop_all()
-            stop_group(core)
+        print('arena at %.2f × real time, 20 robots; CPU per processed frame (tracker + cropper node)' % args.speed)
+        for camera in CAMERAS:
+            costs = {}
+            for crop, (used, done) in results.items():
+                costs[crop] = 1e3 * used[camera] / max(done[camera], 1)
+            print('%s: crop:=false %.1f ms (%d frames), crop:=true %.1f ms (%d frames): %+.1f %%' % (
+                camera, costs['false'], results['false'][1][camera], costs['true'], results['true'][1][camera],
+                100.0 * (costs['true'] / costs['false'] - 1)))
+        used, _ = served
+        print('cropper node of camera_0 serving image_cropped to one consumer: %.0f %% of one core'
+              % (100.0 * used['camera_0'] / (args.seconds / 2)))
 
 
 if __name__ == '__main__':

@@ -11,15 +11,13 @@ drawn on purpose (wrong IDs and far copies, 5 % each per camera and frame).
 import argparse
 import os
 import sys
-import tempfile
 
 import numpy as np
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from ros_helpers import clear_parameters, record_misread_run  # noqa: E402
-from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
+from ros_helpers import calibrated_sim_session, clear_parameters, record_misread_run  # noqa: E402
 from tycho_sim.evaluation import first_detection_delays, misread_tally, position_errors, rmse  # noqa: E402
 
 ROBOTS = 20
@@ -37,43 +35,31 @@ def main():
     parser.add_argument('--speed', type=float, default=0.5, help='real_time_factor of the arena')
     parser.add_argument('--realism', default='default')
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory(prefix='tycho-bench-') as home:
-        core, env = start_roscore(home)
-        import rospy
-        rospy.init_node('misread_benchmark', anonymous=True, disable_signals=True)
-        launches = Launches(env, home)
-        calibration = os.path.join(home, 'calibration')
-        try:
-            launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                           calibration_dir=calibration).wait(600)
-            launches.stop_all()
-            for injected in (False, True):
-                misreads = {'wrong_id_rate': 0.05, 'far_jump_rate': 0.05} if injected else {}
-                for confirmation in ('false', 'true'):
-                    try:
-                        clear_parameters(rospy)   # nothing of the previous run stays
-                        truth, cameras, fused, raw = record_misread_run(
-                            rospy, launches, calibration, args.seconds, args.speed, ROBOTS, seed=0,
-                            realism=args.realism, id_confirmation=confirmation, **misreads)
-                    finally:
-                        launches.stop_all()
-                    label = '%s, %s misreads on purpose, id_confirmation %s' % (
-                        args.realism, 'with' if injected else 'no', confirmation)
-                    print(label)
-                    for i in range(3):
-                        tally = misread_tally(truth, cameras[i], set(range(ROBOTS)))
-                        delays = first_detection_delays(raw[i], cameras[i])
-                        latency = ('mean %.2f frames, max %d (%d appearances)' % (np.mean(delays), max(delays),
-                                                                                  len(delays))
-                                   if delays else 'no tag entered this camera\'s view')
-                        print('  camera %d: %d poses, %d of IDs without a robot, %d > 5 cm from their robot; '
-                              'first detection -> published: %s' % ((i,) + tuple(tally) + (latency,)))
-                    ghosts, far, error, p95, worst = fused_figures(truth, fused)
-                    print('  fused: %d outputs of IDs without a robot, %d > 5 cm; position RMSE %.2f mm, p95 %.2f mm, '
-                          'max %.1f mm' % (ghosts, far, error * 1e3, p95 * 1e3, worst * 1e3))
-        finally:
-            launches.stop_all()
-            stop_group(core)
+    with calibrated_sim_session('misread_benchmark') as (rospy, launches, _, calibration):
+        for injected in (False, True):
+            misreads = {'wrong_id_rate': 0.05, 'far_jump_rate': 0.05} if injected else {}
+            for confirmation in ('false', 'true'):
+                try:
+                    clear_parameters(rospy)   # nothing of the previous run stays
+                    truth, cameras, fused, raw = record_misread_run(
+                        rospy, launches, calibration, args.seconds, args.speed, ROBOTS, seed=0,
+                        realism=args.realism, id_confirmation=confirmation, **misreads)
+                finally:
+                    launches.stop_all()
+                label = '%s, %s misreads on purpose, id_confirmation %s' % (
+                    args.realism, 'with' if injected else 'no', confirmation)
+                print(label)
+                for i in range(3):
+                    tally = misread_tally(truth, cameras[i], set(range(ROBOTS)))
+                    delays = first_detection_delays(raw[i], cameras[i])
+                    latency = ('mean %.2f frames, max %d (%d appearances)' % (np.mean(delays), max(delays),
+                                                                              len(delays))
+                               if delays else 'no tag entered this camera\'s view')
+                    print('  camera %d: %d poses, %d of IDs without a robot, %d > 5 cm from their robot; '
+                          'first detection -> published: %s' % ((i,) + tuple(tally) + (latency,)))
+                ghosts, far, error, p95, worst = fused_figures(truth, fused)
+                print('  fused: %d outputs of IDs without a robot, %d > 5 cm; position RMSE %.2f mm, p95 %.2f mm, '
+                      'max %.1f mm' % (ghosts, far, error * 1e3, p95 * 1e3, worst * 1e3))
 
 
 if __name__ == '__main__':

@@ -9,14 +9,12 @@ import argparse
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from ros_helpers import cpu_seconds  # noqa: E402
-from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
+from ros_helpers import calibrated_sim_session, cpu_seconds  # noqa: E402
 
 
 def markers_pid():
@@ -39,35 +37,23 @@ def main():
     parser.add_argument('--seconds', type=float, default=30.0, help='wall seconds of each measurement')
     parser.add_argument('--speed', type=float, default=1.0, help='real_time_factor of the arena (simulated time if not 1)')
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory(prefix='tycho-bench-') as home:
-        core, env = start_roscore(home)
-        import rospy
+    with calibrated_sim_session('monitor_benchmark') as (rospy, launches, home, calibration):
         from visualization_msgs.msg import MarkerArray
-        rospy.init_node('monitor_benchmark', anonymous=True, disable_signals=True)
-        launches = Launches(env, home)
-        calibration = os.path.join(home, 'calibration')
-        try:
-            launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                           calibration_dir=calibration).wait(600)
-            launches.stop_all()
-            launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
-                           robot_count=args.robots, calibration_dir=calibration, real_time_factor=args.speed,
-                           **({'use_sim_time': 'true'} if args.speed != 1.0 else {}))
-            time.sleep(20.0)
-            pid = markers_pid()
-            idle = share(pid, args.seconds)
-            sizes = []
-            subscriber = rospy.Subscriber('/tycho/markers', MarkerArray, lambda m: sizes.append(len(m.markers)))
-            time.sleep(5.0)
-            drawing = share(pid, args.seconds)
-            subscriber.unregister()
-            print('%d robots, arena at %.2f × real time' % (args.robots, args.speed))
-            print('markers node, nobody subscribed: %.2f %% of one core' % (100.0 * idle))
-            print('markers node, RViz (one subscriber): %.2f %% of one core; %d arrays received, %d markers each'
-                  % (100.0 * drawing, len(sizes), sizes[-1] if sizes else 0))
-        finally:
-            launches.stop_all()
-            stop_group(core)
+        launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
+                       robot_count=args.robots, calibration_dir=calibration, real_time_factor=args.speed,
+                       **({'use_sim_time': 'true'} if args.speed != 1.0 else {}))
+        time.sleep(20.0)
+        pid = markers_pid()
+        idle = share(pid, args.seconds)
+        sizes = []
+        subscriber = rospy.Subscriber('/tycho/markers', MarkerArray, lambda m: sizes.append(len(m.markers)))
+        time.sleep(5.0)
+        drawing = share(pid, args.seconds)
+        subscriber.unregister()
+        print('%d robots, arena at %.2f × real time' % (args.robots, args.speed))
+        print('markers node, nobody subscribed: %.2f %% of one core' % (100.0 * idle))
+        print('markers node, RViz (one subscriber): %.2f %% of one core; %d arrays received, %d markers each'
+              % (100.0 * drawing, len(sizes), sizes[-1] if sizes else 0))
 
 
 if __name__ == '__main__':

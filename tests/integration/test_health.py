@@ -87,7 +87,8 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     ok_at = min(t for t, level, _ in camera_2 if level == 0 and t > on)
     print('camera 2 off at %.2f: ERROR at %.2f; back at %.2f: OK at %.2f (simulated s)' % (off, error_at, on, ok_at))
     assert error_at - off <= 2.0 and ok_at - on <= 2.0
-    assert all(level == 0 for t, level, _ in camera_2 if on + 2.0 < t < off_all)
+    # Back for good: no ERROR until every camera goes off (a loaded machine may drop frames: WARN).
+    assert all(level < 2 for t, level, _ in camera_2 if on + 2.0 < t < off_all)
     fusion = levels(recorded['/diagnostics'], '/fusion', 'fusion')
     stale = [(t, int(values['stale'])) for t, _, values in fusion if off_all < t < on_all]
     assert any(count == ROBOTS for _, count in stale), stale

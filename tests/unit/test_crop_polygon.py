@@ -129,3 +129,18 @@ def test_windows_side_by_side_where_they_fit():
     assert window_position(2, 1296, 1000, 1920, 1080) == (80, 80)      # cascaded: they cannot all fit
     assert window_position(1, 900, 500, 1920, 1080) == (908, 0)
     assert window_position(2, 900, 500, 1920, 1080) == (0, 508)
+
+
+def test_crop_blacks_out_and_warns_once_per_new_warning(tmp_path):
+    path = tmp_path / 'crop.yaml'
+    path.write_text(polygon_yaml([(0, 0), (200, 0), (0, 200)]))
+    source, warnings = CropSource(str(path)), []
+    image = np.full((70, 80), 9, np.uint8)
+    for now in (0.0, 0.1):
+        cropped, problem = source.crop(image, now, warnings.append)
+        assert problem is None and cropped[69, 0] == 9 and cropped[69, 79] == 0
+    assert len(warnings) == 1 and 'moved to its edge' in warnings[0]
+    assert source.crop(image, 0.2, warnings.append)[0] is not None and len(warnings) == 1
+    path.unlink()
+    cropped, problem = CropSource(str(path)).crop(image, 0.0, warnings.append)
+    assert cropped is None and 'cannot be read' in problem

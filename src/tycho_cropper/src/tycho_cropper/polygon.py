@@ -129,6 +129,7 @@ class CropSource(object):
         self._checked, self._stamp = -float('inf'), None
         self._vertices, self._problem = None, None
         self._cache = None     # (vertices, image shape, mask, warning)
+        self._warned = None
 
     def _file_stamp(self):
         try:
@@ -179,6 +180,17 @@ class CropSource(object):
                 mask = np.repeat(mask[:, :, None], shape[2], axis=2)
             cache = self._cache = (self._vertices, tuple(shape), mask, warning)
         return cache[2], None, cache[3]
+
+    def crop(self, image, now, warn):
+        """(`image` with everything outside the polygon black, None), or (None, problem text) when the
+        file cannot be used; warn(text) once for each new warning (vertices moved into the image)."""
+        mask, problem, warning = self.mask(image.shape, now)
+        if problem:
+            return None, problem
+        if warning and warning != self._warned:
+            warn(warning)
+        self._warned = warning
+        return apply_mask(image, mask), None
 
 
 def apply_mask(image, mask):

@@ -12,6 +12,7 @@ from tycho_common.probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world
+from tycho_tracker.positions import frame_of_message, usable_markers
 
 pytestmark = pytest.mark.integration
 
@@ -39,12 +40,12 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
     from std_msgs.msg import UInt32MultiArray
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     for cam in CAMERAS:
-        topics['/%s/tracker/positions_stamped' % cam] = UInt32MultiArray
+        topics['/%s/tracker/positions_subpixel' % cam] = UInt32MultiArray
         topics.update({'/%s/epuck_%d/odom' % (cam, j): Odometry for j in range(50)})
     recorder = TopicRecorder(ros, topics)
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', realism=realism, fusion='none',
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11)
-    recorder.wait_until(lambda m: all(m['/%s/tracker/positions_stamped' % c] for c in CAMERAS), 90,
+    recorder.wait_until(lambda m: all(m['/%s/tracker/positions_subpixel' % c] for c in CAMERAS), 90,
                         'the three trackers')
     recorder.wait_connected(30)
     recorder.clear()
@@ -62,20 +63,30 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
                 published.setdefault(m.header.stamp, set()).add(j)
         # Positions and odometry travel on separate connections: leave out the frames at either end,
         # whose odometry may have arrived before the recording was cleared or after it stopped.
-        frames = recorded['/%s/tracker/positions_stamped' % camera.name][10:-10]
-        reports = [(stamp, published.get(stamp, set())) for stamp in
-                   (ros.Time(frame.data[0], frame.data[1]) for frame in frames)]
-        for stamp, seen in reports:
-            if stamp in truths:
-                assert seen <= set(truths[stamp]), 'ghost tag IDs %s' % (seen - set(truths[stamp]))
+        frames = [frame_of_message(m) for m in recorded['/%s/tracker/positions_subpixel' % camera.name]][10:-10]
+        reports = [(ros.Time(frame.secs, frame.nsecs), set(frame.ids.tolist())) for frame in frames]
+        held, previous = 0, set()
+        for frame, (stamp, seen) in zip(frames, reports):
+            if stamp not in truths:
+                continue
+            # The detector also decodes patterns inside tags as other IDs, and finds markers with a
+            # corner just beyond the image's edge: the transformer refuses both. It holds a tag back
+            # in the first frame it enters the view (confirmation: two of three frames); from the
+            # second on it publishes every tag the tracker saw whole.
+            whole = set(usable_markers(frame, camera.width, camera.height)[0].ids.tolist())
+            tags, out = whole & set(truths[stamp]), published.get(stamp, set())
+            assert out <= tags, 'published, not a tag the tracker saw: %s' % (out - tags)
+            assert tags & previous <= out, 'tracked twice, not published: %s' % ((tags & previous) - out)
+            held += len(tags - out)
+            previous = tags
         expected, found, missed = detection_tally(camera, reports, truths, ARENA_ORIGIN)
         positions, yaws, unmatched = camera_errors(odom, truths)
         rate = found / float(max(expected, 1))
         missed = ['%s tag %d at %s' % (camera.name, j, camera.project(marker_corners_world(
             *arena_to_world(*truths[stamp][j], ARENA_ORIGIN))).mean(axis=0).round(1)) for stamp, j in missed]
-        print('%s %s: %d frames, detection rate %.3f, position error p95 %.2f mm (max %.2f), '
-              'yaw error p95 %.2f deg (max %.2f)' % (
-                  realism, camera.name, len(frames), rate, p95(positions) * 1e3, positions.max() * 1e3,
+        print('%s %s: %d frames, detection rate %.3f, %d detections held back on entry, position error p95 '
+              '%.2f mm (max %.2f), yaw error p95 %.2f deg (max %.2f)' % (
+                  realism, camera.name, len(frames), rate, held, p95(positions) * 1e3, positions.max() * 1e3,
                   math.degrees(p95(yaws)), math.degrees(yaws.max())))
         if missed:
             print('  missed: %s' % '; '.join(missed[:10]))

@@ -8,7 +8,8 @@ from tycho_common.logs import guarded
 
 
 class LatestSlot(object):
-    """Holds at most one item; `put` replaces (and counts as dropped) an item not yet taken."""
+    """Holds at most one item; `put` replaces (and counts as dropped) an item not yet taken, and
+    returns it (or None)."""
 
     def __init__(self):
         self._condition = threading.Condition()
@@ -18,10 +19,11 @@ class LatestSlot(object):
 
     def put(self, item):
         with self._condition:
-            if self._item is not None:
+            replaced, self._item = self._item, item
+            if replaced is not None:
                 self.dropped += 1
-            self._item = item
             self._condition.notify()
+            return replaced
 
     def take(self, timeout=None):
         """The newest item, waiting up to `timeout` s; None on timeout or once closed."""
@@ -68,9 +70,9 @@ class WorkerLoad(object):
             return taken
 
 
-def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0):
-    """Starts a daemon thread calling handle(item) with the newest item until is_shutdown(); returns
-    the thread's WorkerLoad.
+def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0, done=None):
+    """Starts a daemon thread calling handle(item) with the newest item until is_shutdown(), then
+    done(item) if given (whatever handle did); returns the thread's WorkerLoad.
 
     No input can end the thread: an exception from `handle` is one rate-limited line of `problems`
     (a tycho_common.logs.ProblemLog) naming `what`, and the next item is handled as usual. After each
@@ -87,6 +89,8 @@ def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0):
                 continue
             started = time.thread_time()
             handle(item)
+            if done is not None:
+                done(item)
             busy = time.thread_time() - started
             load.add(busy)
             time.sleep(cpu_share_pause(busy, max_cpu_share))

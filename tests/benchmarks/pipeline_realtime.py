@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Benchmark of the whole pipeline in real time: the simulated arena (three cameras at 15 fps,
+real_time_factor 1, wall-clock time), three trackers, three transformers and the built-in fusion
+(multi_camera.launch camera:=sim fusion:=builtin). Prints, over --seconds of wall time after a warm-up:
+frames processed of frames sent per camera (stamps of tracker/positions_subpixel among those of
+camera/camera_info, which the arena publishes with every image), latency image stamp → fused pose
+received (the fusion stamps each output with the newest measurement it used) p50/p95, fused accuracy
+against ground truth (RMSE position, yaw), and CPU (% of one core) and RSS (MB, at the start and the
+end of the measurement) of every node.
+
+    tools/ws-env python3 tests/benchmarks/pipeline_realtime.py [--robots 20] [--seconds 60]
+                                                              [--search regions|full]
+"""
+import argparse
+import math
+import os
+import sys
+import time
+
+WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
+
+from ros_helpers import calibrated_sim_session, cpu_seconds, node_pid  # noqa: E402
+
+CAMERAS = ('camera_0', 'camera_1', 'camera_2')
+
+
+def rss_mb(pid):
+    with open('/proc/%d/status' % pid) as stream:
+        for line in stream:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def percentile(values, q):
+    import numpy as np
+    return float(np.percentile(values, q)) if values else float('nan')
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--robots', type=int, default=20)
+    parser.add_argument('--seconds', type=float, default=60.0, help='wall seconds measured (600 for the memory run)')
+    parser.add_argument('--search', default='regions', help='the trackers\' search (regions or full)')
+    args = parser.parse_args()
+    with calibrated_sim_session('pipeline_benchmark') as (rospy, launches, home, calibration):
+        import rosnode
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import CameraInfo
+        from std_msgs.msg import UInt32MultiArray
+        from tycho_common.probe import TopicRecorder
+        from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
+
+        launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
+                       robot_count=args.robots, calibration_dir=calibration, search=args.search)
+        arrivals = []
+
+        def fused(msg):
+            arrivals.append(time.time() - msg.header.stamp.to_sec())
+
+        topics = {'/%s/camera/camera_info' % c: CameraInfo for c in CAMERAS}
+        topics.update({'/%s/tracker/positions_subpixel' % c: UInt32MultiArray for c in CAMERAS})
+        topics.update({'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(args.robots)})
+        topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(args.robots)})
+        recorder = TopicRecorder(rospy, topics)
+        latency = [rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry, fused, queue_size=100)
+                   for j in range(args.robots)]
+        recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(args.robots)), 120,
+                            'fused output for every robot')
+        time.sleep(10.0)                                   # warm-up
+        nodes = [n for n in rosnode.get_node_names() if not n.startswith(('/pipeline_benchmark', '/rosout'))]
+        pids = {n: node_pid(rospy, n) for n in nodes}
+        recorder.clear()
+        del arrivals[:]
+        cpu = {n: cpu_seconds(p) for n, p in pids.items()}
+        rss_start = {n: rss_mb(p) for n, p in pids.items()}
+        start = time.time()
+        time.sleep(args.seconds)
+        wall = time.time() - start
+        cpu = {n: (cpu_seconds(p) - cpu[n]) / wall for n, p in pids.items()}
+        rss_end = {n: rss_mb(p) for n, p in pids.items()}
+        recorded = recorder.stop()
+        waits = list(arrivals)
+        for subscriber in latency:
+            subscriber.unregister()
+
+    print('%d robots, search %s, %.0f s at real time (wall clock)' % (args.robots, args.search, wall))
+    for camera in CAMERAS:
+        sent = {m.header.stamp for m in recorded['/%s/camera/camera_info' % camera]}
+        done = {rospy.Time(m.data[0], m.data[1]) for m in recorded['/%s/tracker/positions_subpixel' % camera]}
+        print('%s: %d of %d frames processed (%.1f %%)' % (camera, len(done & sent), len(sent),
+                                                            100.0 * len(done & sent) / max(len(sent), 1)))
+    print('image stamp → fused pose received: p50 %.0f ms, p95 %.0f ms (%d outputs)'
+          % (1e3 * percentile(waits, 50), 1e3 * percentile(waits, 95), len(waits)))
+    positions, yaws = [], []
+    for j in range(args.robots):
+        track = TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j])
+        errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], track)
+        positions += [e[1] for e in errors]
+        yaws += [e[2] for e in errors]
+    print('fused accuracy: position RMSE %.2f mm, yaw RMSE %.2f deg' % (rmse(positions) * 1e3,
+                                                                        math.degrees(rmse(yaws))))
+    total = 0.0
+    for name in sorted(pids):
+        total += cpu[name]
+        print('  %-28s CPU %5.1f %%  RSS %6.1f → %6.1f MB' % (name, 100 * cpu[name], rss_start[name], rss_end[name]))
+    print('  all nodes: %.1f %% of one core (the machine has %d)' % (100 * total, os.cpu_count()))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,117 @@
+"""Images off the wire (tycho_common.image_wire): the parser against genpy's own serialisation, malformed
+messages, the buffer pool; the grey conversion of tycho_common.images against cv_bridge's; and the
+malloc setting of tycho_common.memory."""
+import io
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from cv_bridge import CvBridge
+from sensor_msgs.msg import Image
+
+from tycho_common.image_wire import BufferPool, MalformedImage, decode_header, encode_header, parse_image
+from tycho_common.images import grey_of
+
+
+def serialised(msg):
+    stream = io.BytesIO()
+    msg.serialize(stream)
+    return bytearray(stream.getvalue())
+
+
+def image(encoding, height, width, channels, pad=0, seed=0):
+    rng = np.random.default_rng(seed)
+    step = width * channels + pad
+    msg = Image(height=height, width=width, encoding=encoding, step=step,
+                data=rng.integers(0, 256, height * step, dtype=np.uint8).tobytes())
+    msg.header.seq, msg.header.frame_id = 41, 'camera_0 é'
+    msg.header.stamp.secs, msg.header.stamp.nsecs = 1797000000, 2 ** 32 - 1   # as sent, not normalised
+    return msg
+
+
+def test_parsed_fields_are_the_messages_own_and_data_is_a_view_of_the_buffer():
+    msg = image('bgr8', 7, 5, 3, pad=4)
+    buffer = serialised(msg)
+    parsed = parse_image(memoryview(buffer), {'callerid': '/driver'}, buffer)
+    assert parsed.header.seq == 41 and parsed.header.frame_id == 'camera_0 é'
+    assert (parsed.header.stamp.secs, parsed.header.stamp.nsecs) == (1797000000, 2 ** 32 - 1)
+    assert (parsed.height, parsed.width, parsed.encoding, parsed.is_bigendian, parsed.step) == (7, 5, 'bgr8', 0, 19)
+    assert bytes(parsed.data) == msg.data and parsed.connection_header['callerid'] == '/driver'
+    buffer[-1] ^= 0xFF                                         # no copy: the view sees the buffer
+    assert parsed.data[-1] == buffer[-1]
+    assert parsed.header.stamp.to_sec() == pytest.approx(1797000000 + 4.294967295)
+
+
+def test_malformed_messages_are_refused_with_the_reason():
+    good = serialised(image('mono8', 4, 4, 1))
+    for broken, reason in ((good[:10], 'shorter'), (good[:-1], 'data length'), (good + b'x', 'data length')):
+        with pytest.raises(MalformedImage, match=reason):
+            parse_image(memoryview(broken))
+    huge_string = bytearray(good)
+    huge_string[12:16] = (2 ** 31).to_bytes(4, 'little')     # frame_id claims 2 GB
+    with pytest.raises(MalformedImage, match='string field'):
+        parse_image(memoryview(huge_string))
+
+
+def test_connection_headers_round_trip():
+    fields = {'callerid': '/camera_0/tracker', 'topic': '/camera_0/camera/image_rect_color', 'md5sum': Image._md5sum,
+              'type': Image._type, 'tcp_nodelay': '1'}
+    encoded = encode_header(fields)
+    assert int.from_bytes(encoded[:4], 'little') == len(encoded) - 4
+    assert decode_header(encoded[4:]) == fields
+
+
+def test_buffer_pool_hands_back_what_it_was_given():
+    pool = BufferPool()
+    first = pool.take(100)
+    pool.give(first)
+    assert pool.take(50) is first                              # large enough: reused
+    pool.give(first)
+    bigger = pool.take(1000)
+    assert bigger is not first and len(bigger) == 1000
+
+
+@pytest.mark.parametrize('encoding, channels', [('mono8', 1), ('8UC1', 1), ('bgr8', 3), ('rgb8', 3), ('bgra8', 4),
+                                                ('rgba8', 4)])
+def test_grey_of_matches_cv_bridge_and_keeps_the_row_step(encoding, channels):
+    msg = image(encoding, 31, 17, channels, seed=channels)
+    grey = grey_of(parse_image(memoryview(serialised(msg))))
+    as_bridge_reads = msg if encoding != '8UC1' else Image(height=31, width=17, encoding='mono8', step=17, data=msg.data)
+    assert grey.shape == (31, 17) and np.array_equal(grey, CvBridge().imgmsg_to_cv2(as_bridge_reads, 'mono8'))
+    # Rows padded to a longer step (cv_bridge reads these wrongly): the same pixels as unpadded rows.
+    padded = image(encoding, 31, 17, channels, pad=5, seed=channels)
+    rows = np.frombuffer(padded.data, np.uint8).reshape(31, -1)[:, :17 * channels]
+    padded_grey = grey_of(parse_image(memoryview(serialised(padded))))
+    unpadded = Image(height=31, width=17, encoding=as_bridge_reads.encoding, step=17 * channels, data=rows.tobytes())
+    assert np.array_equal(padded_grey, CvBridge().imgmsg_to_cv2(unpadded, 'mono8'))
+
+
+def test_encodings_left_to_cv_bridge():
+    assert all(grey_of(image(encoding, 4, 4, channels)) is None
+               for encoding, channels in (('bayer_rggb8', 1), ('mono16', 2), ('8UC3', 3)))
+
+
+FAULTS = '''
+import resource, sys, threading
+import numpy as np
+if sys.argv[1] == 'kept':
+    from tycho_common.memory import keep_freed_memory
+    assert keep_freed_memory()
+def work():   # as the tracker's worker thread: a grey frame and a few working images per frame
+    start = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for _ in range(50):
+        images = [np.ones((1220, 1620), np.uint8) for _ in range(4)]
+        del images
+    print(resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - start)
+worker = threading.Thread(target=work)
+worker.start()
+worker.join()
+'''
+
+
+def test_freed_frames_are_reused_instead_of_faulted_in_again():
+    faults = {mode: int(subprocess.check_output([sys.executable, '-c', FAULTS, mode])) for mode in ('default', 'kept')}
+    print('page faults for 50 frames in a worker thread: %(default)d by default, %(kept)d with keep_freed_memory'
+          % faults)
+    assert faults['default'] > 50 * 400 and faults['kept'] < faults['default'] / 10

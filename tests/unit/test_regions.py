@@ -5,39 +5,60 @@ import numpy as np
 import yaml
 
 from tycho_sim.arena import Arena
-from tycho_tracker.regions import RegionSearch, merged
+from tycho_common.aruco import MarkerDetector, marker_image
+from tycho_tracker.regions import RegionSearch, detect_in_mosaic, detect_in_regions, mosaic_layout
 from tycho_tracker.tracker import MarkerTracker
 
 PIPELINE_DETECTOR = __import__('os').path.join(
     __import__('rospkg').RosPack().get_path('tycho_launchers'), 'config', 'tracker_detector.yaml')
-BANDS = 4
+BANDS = 6
 
 
-def test_boxes_merge_when_they_overlap_or_touch():
-    assert merged([(0, 0, 10, 10), (10, 5, 20, 8), (30, 30, 40, 40)]) == [(0, 0, 20, 10), (30, 30, 40, 40)]
-    assert merged([(5, 5, 6, 6), (0, 0, 0, 9)]) == [(5, 5, 6, 6)]                    # an empty box is dropped
-    assert merged([(0, 0, 4, 4), (8, 8, 12, 12), (3, 3, 9, 9)]) == [(0, 0, 12, 12)]  # chains merge
+def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
+    places, size = mosaic_layout([(100, 50), (900, 60), (30, 30)], width=1024, border=8)
+    assert places == [(8, 8), (8, 74), (924, 74)] and size == (962, 142)   # the second starts a new row
+    detector = MarkerDetector()
+    grey = np.full((600, 900), 200, np.uint8)
+    truth = {}
+    for tag_id, (x, y) in zip((3, 11, 29), ((100, 80), (600, 400), (820, 60))):
+        grey[y:y + 40, x:x + 40] = cv2.resize(marker_image(detector.dictionary, tag_id, 6), (40, 40),
+                                              interpolation=cv2.INTER_NEAREST)
+        truth[tag_id] = detector.detect(grey[y - 20:y + 60, x - 20:x + 60])[1][0] + (x - 20, y - 20)
+    boxes = [(70, 50, 170, 150), (570, 370, 670, 470), (790, 30, 890, 130)]
+    ids, corners = detect_in_mosaic(detector.detect, grey, boxes)
+    assert sorted(ids.tolist()) == [3, 11, 29]
+    for tag_id, quad in zip(ids.tolist(), corners):
+        assert np.abs(quad - truth[tag_id]).max() < 0.05
+    # Boxes that overlap, and a band holding one of the tags: each tag once.
+    ids, _ = detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [(3, boxes[0]), (11, boxes[1]),
+                                                                         (11, (560, 360, 680, 480))])
+    assert sorted(ids.tolist()) == [3, 11, 29]
+    # A band whose side cuts tag 3 (rows 80 … 120, the band ends at 90): its corners come from the box.
+    ids, corners = detect_in_regions(detector.detect, grey, (0, 0, 900, 90), [(3, boxes[0])], detector.detect)
+    assert ids.tolist() == [3] and np.abs(corners[0] - truth[3]).max() < 0.05
 
 
 def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
-    search = RegionSearch(bands=BANDS, margin=10, overlap=64)
+    search = RegionSearch(bands=4, margin=10, overlap=64)
     rows = np.zeros(1220, bool)
-    for k in range(BANDS):
-        (box,) = search.boxes(k / 15.0, 1620, 1220)
-        assert box[0] == 0 and box[2] == 1620
+    for k in range(4):
+        box, boxes = search.boxes(k / 15.0, 1620, 1220)
+        assert box[0] == 0 and box[2] == 1620 and boxes == []
         rows[box[1]:box[3]] = True
         search.update(k / 15.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     assert rows.all()
     square = np.array([[100, 900], [120, 900], [120, 920], [100, 920]], float)
     search.update(0.3, np.array([5]), square[None])
     search.update(0.4, np.array([5]), square[None] + (10, 0))            # 100 px/s to the right
-    # At 0.5 s it is predicted at x 120 … 140: a box holds that with the margin (the band may hold it too).
+    # At 0.5 s it is predicted at x 120 … 140: a box holds that with the margin.
     search.frame = 1                                                      # band 1 (rows 241 … 642): away
-    assert any(b[0] <= 100 and b[2] >= 150 and b[1] <= 890 and b[3] >= 930 and b[1] > 642
-               for b in search.boxes(0.5, 1620, 1220))
+    band, [(tag, b)] = search.boxes(0.5, 1620, 1220)
+    assert tag == 5 and b[0] <= 100 and b[2] >= 150 and b[1] <= 890 and b[3] >= 930
+    search.frame = 3                                                      # band 3 holds the box: no box
+    assert search.boxes(0.5, 1620, 1220)[1] == []
     search.update(1.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))          # unseen for 0.6 s: forgotten
     search.frame = 1
-    assert search.boxes(1.1, 1620, 1220) == [search.band(1)]
+    assert search.boxes(1.1, 1620, 1220) == (search.band(1), [])
 
 
 def trackers():
@@ -60,7 +81,8 @@ def test_same_detections_as_the_full_frame_search_entering_leaving_and_reappeari
     arena = Arena(robot_ids=range(20), seed=6, realism='clean')
     full, regions = trackers()
     renderer = arena.renderers[0]                 # camera 0 sees half the arena: robots enter and leave it
-    episode, last_full, waited, largest_shift, moved, found_again = {}, {}, [], 0.0, None, False
+    episode, last_full, waited, moved, found_again = {}, {}, [], None, False
+    errors_full, errors_regions = [], []
     for k in range(120):
         if k == 60:                               # a robot taken away (occluded) ...
             hidden = arena.scene.bodies.pop(3)
@@ -83,10 +105,16 @@ def test_same_detections_as_the_full_frame_search_entering_leaving_and_reappeari
             waited.append(k - episode[tag])
             assert k - episode[tag] < BANDS, 'tag %d missed %d frames after it came into view' % (tag, k - episode[tag])
         found_again = found_again or (moved in seen_regions and k >= 66)
-        for tag, quad in zip(ids_regions.tolist(), corners_regions):
-            other = corners_full[ids_full.tolist().index(tag)]
-            largest_shift = max(largest_shift, float(np.abs(quad - other).max()))
+        truth = {t.tag_id: t.corners[renderer.camera.name] for t in arena.ground_truth()
+                 if renderer.camera.name in t.corners}
+        for errors, ids, corners in ((errors_full, ids_full, corners_full), (errors_regions, ids_regions, corners_regions)):
+            errors += [float(np.abs(quad - truth[tag]).max()) for tag, quad in zip(ids.tolist(), corners) if tag in truth]
     assert moved is not None and found_again, 'the robot put back elsewhere was found again'
-    print('tags in view: %d; frames a tag waited for the band search: %s; largest corner difference %.4f px'
-          % (len(last_full), sorted(set(waited)), largest_shift))
-    assert largest_shift < 0.05 and len(last_full) > 10
+    p95_full, p95_regions = np.percentile(errors_full, 95), np.percentile(errors_regions, 95)
+    print('tags in view: %d; frames a tag waited for the band search: %s; corner error against the truth p95 '
+          '(max): full search %.3f (%.3f) px, regions %.3f (%.3f) px' % (len(last_full), sorted(set(waited)),
+                                                                      p95_full, max(errors_full), p95_regions,
+                                                                      max(errors_regions)))
+    # Corners as precise as the full search's (the region search's one-window first pass can start the
+    # edge fit from other contour corners: the same precision, not the same digits).
+    assert len(last_full) > 10 and p95_regions <= p95_full + 0.01 and max(errors_regions) < 0.25

@@ -1,7 +1,7 @@
 <launch>
   <!-- Test fixture: camera 0's tracker and transformer, fed by the test itself. -->
   <arg name="calibration_dir"/>
-  <arg name="search" default="full" doc="the tracker's search: full | regions"/>
+  <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch">
     <arg name="index" value="0"/>
     <arg name="camera" value="sim"/>

@@ -6,16 +6,25 @@ Each tag seen recently gets a box: its last corners, moved by its speed over the
 `bands` horizontal bands overlapping by `overlap` px (more than a marker's side, so a marker on a cut is
 wholly in one band); frame k also searches band k mod `bands`. So a tag entering the view, or lost and
 reappearing elsewhere, is found within `bands` frames; a tag that keeps being seen is found in every
-frame, as by the full-frame search. Boxes that touch are merged (one detector call each, and no tag
-found twice).
+frame, as by the full-frame search.
+
+The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
+(each with a replicated border, so that no edge appears where boxes meet) and searched in one detector
+call: a call costs about 0.2 ms on top of its pixels, which at 50 tags would be 10 ms a frame. A tag
+found twice (boxes may overlap) is kept once.
 """
+import cv2
 import numpy as np
 
 Box = tuple   # (x0, y0, x1, y1), pixels, x1 and y1 excluded
 
+MOSAIC_WIDTH = 1024   # px, rows of boxes in the mosaic
+TILE_BORDER = 8       # px of replicated border around each box: more than the thresholding's reach
+CUT_MARGIN = 2.0      # px: a marker with a corner this close to a band's or box's inner side is cut by it
+
 
 class RegionSearch(object):
-    """The boxes of each frame and what was found in them; one per camera."""
+    """The band and boxes of each frame and what was found in them; one per camera."""
 
     def __init__(self, bands=4, margin=24, overlap=64, lost_after=0.5, max_speed=2000.0):
         if bands < 1:
@@ -34,18 +43,28 @@ class RegionSearch(object):
                 min(height, int((k + 1) * step) + self.overlap // 2))
 
     def boxes(self, t, width, height):
-        """The boxes to search in the frame taken at `t` (s) of a width × height image."""
+        """(band, [(tag id, its box) for the boxes not inside the band]) to search in the frame taken at
+        `t` (s) of a width × height image."""
         if self.size != (width, height):
             self.size, self.tags = (width, height), {}
-        boxes = [self.band(self.frame % self.bands)]
-        for tag, (seen, corners, velocity) in self.tags.items():
-            dt = min(max(t - seen, 0.0), self.lost_after)
-            moved = corners + velocity * dt
-            low = np.minimum(corners.min(axis=0), moved.min(axis=0)) - self.margin
-            high = np.maximum(corners.max(axis=0), moved.max(axis=0)) + self.margin
-            boxes.append((int(max(0, np.floor(low[0]))), int(max(0, np.floor(low[1]))),
-                          int(min(width, np.ceil(high[0]) + 1)), int(min(height, np.ceil(high[1]) + 1))))
-        return merged(boxes)
+        band = self.band(self.frame % self.bands)
+        if not self.tags:
+            return band, []
+        tags = sorted(self.tags)
+        seen = np.array([self.tags[tag][0] for tag in tags])
+        corners = np.array([self.tags[tag][1] for tag in tags])
+        velocity = np.array([self.tags[tag][2] for tag in tags])
+        dt = np.clip(t - seen, 0.0, self.lost_after)
+        moved = corners + velocity[:, None, :] * dt[:, None, None]
+        low = np.floor(np.minimum(corners.min(axis=1), moved.min(axis=1)) - self.margin)
+        high = np.ceil(np.maximum(corners.max(axis=1), moved.max(axis=1)) + self.margin) + 1
+        x0, y0 = np.maximum(0, low[:, 0]).astype(int), np.maximum(0, low[:, 1]).astype(int)
+        x1, y1 = np.minimum(width, high[:, 0]).astype(int), np.minimum(height, high[:, 1]).astype(int)
+        boxes = []
+        for tag, box in zip(tags, zip(x0.tolist(), y0.tolist(), x1.tolist(), y1.tolist())):
+            if box[2] > box[0] and box[3] > box[1] and not inside(box, band):
+                boxes.append((tag, box))
+        return band, boxes
 
     def update(self, t, ids, corners):
         """What the frame taken at `t` showed: ids (n,), corners (n, 4, 2) in image pixels."""
@@ -63,43 +82,96 @@ class RegionSearch(object):
         self.tags = {tag: state for tag, state in self.tags.items() if t - state[0] <= self.lost_after}
 
 
-def overlap(a, b):
-    """Whether boxes a and b overlap or touch."""
-    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]
+def inside(box, other):
+    """Whether `box` lies wholly within `other`."""
+    return other[0] <= box[0] and other[1] <= box[1] and box[2] <= other[2] and box[3] <= other[3]
 
 
-def merged(boxes):
-    """The boxes with every group of overlapping or touching ones replaced by their bounding box."""
-    boxes = [tuple(b) for b in boxes if b[2] > b[0] and b[3] > b[1]]
-    changed = True
-    while changed:
-        changed = False
-        out = []
-        for box in boxes:
-            for k, other in enumerate(out):
-                if overlap(box, other):
-                    out[k] = (min(box[0], other[0]), min(box[1], other[1]), max(box[2], other[2]),
-                              max(box[3], other[3]))
-                    changed = True
-                    break
-            else:
-                out.append(box)
-        boxes = out
-    return sorted(boxes)
+def mosaic_layout(sizes, width=MOSAIC_WIDTH, border=TILE_BORDER):
+    """([(x, y)] where each (w, h) box's pixels go in the mosaic, (mosaic width, height)): boxes in rows
+    left to right, each inside its own `border`."""
+    places, x, y, row, widest = [], 0, 0, 0, 0
+    for w, h in sizes:
+        tile_w, tile_h = w + 2 * border, h + 2 * border
+        if x and x + tile_w > width:
+            x, y, row = 0, y + row, 0
+        places.append((x + border, y + border))
+        x += tile_w
+        row, widest = max(row, tile_h), max(widest, x)
+    return places, (widest, y + row)
 
 
-def detect_in_boxes(detect, grey, boxes):
-    """(ids, corners) of `detect(image)` run on each box of `grey`, in image pixels; a tag found in two
-    boxes (they do not overlap once merged, but a marker can straddle two) is kept once."""
-    found_ids, found_corners = [], []
-    for x0, y0, x1, y1 in boxes:
-        ids, corners = detect(grey[y0:y1, x0:x1])
-        if len(ids):
-            found_ids.append(ids)
-            found_corners.append(corners + np.array([x0, y0], np.float32))
-    if not found_ids:
+def detect_in_mosaic(detect, grey, boxes, border=TILE_BORDER):
+    """(ids, corners in image pixels) of one detect(image) call on the boxes of `grey` side by side."""
+    if not boxes:
         return np.zeros((0,), np.int64), np.zeros((0, 4, 2), np.float32)
-    ids, corners = np.concatenate(found_ids), np.concatenate(found_corners)
+    places, (width, height) = mosaic_layout([(b[2] - b[0], b[3] - b[1]) for b in boxes], border=border)
+    mosaic = np.zeros((height, width), np.uint8)
+    image_height, image_width = grey.shape
+    for (x0, y0, x1, y1), (x, y) in zip(boxes, places):
+        tile = cv2.copyMakeBorder(grey[y0:y1, x0:x1], border, border, border, border, cv2.BORDER_REPLICATE)
+        # Where the box ends at the image's edge, the image ends: a bright border (what thresholding
+        # leaves outside an image), not a marker's black edge drawn on.
+        if x0 == 0:
+            tile[:, :border] = 255
+        if y0 == 0:
+            tile[:border, :] = 255
+        if x1 == image_width:
+            tile[:, -border:] = 255
+        if y1 == image_height:
+            tile[-border:, :] = 255
+        mosaic[y - border:y + (y1 - y0) + border, x - border:x + (x1 - x0) + border] = tile
+    ids, corners = detect(mosaic)
+    ids, corners = np.asarray(ids, np.int64).reshape(-1), np.asarray(corners, np.float32).reshape(-1, 4, 2)
+    # Which box each marker's centre lies in, then the marker moved from the mosaic to that box.
+    boxes, places = np.array(boxes, np.float32).reshape(-1, 4), np.array(places, np.float32).reshape(-1, 2)
+    centres = corners.mean(axis=1)[:, None, :]
+    low, high = places[None], (places + boxes[:, 2:] - boxes[:, :2])[None]
+    inside = ((centres >= low) & (centres < high)).all(axis=2)
+    tile = inside.argmax(axis=1)
+    found = inside.any(axis=1)
+    ids, corners, tile = ids[found], corners[found], tile[found]
+    corners = corners + (boxes[tile, :2] - places[tile])[:, None, :]
+    return within(ids, corners, boxes[tile], image_width, image_height)
+
+
+def within(ids, corners, box, width, height, margin=CUT_MARGIN):
+    """The markers (ids, corners in image pixels) found in `box` (x0, y0, x1, y1), or each in its own
+    box (an (n, 4) array), of a width × height image that are not cut by it: none of their corners
+    within `margin` px of a side of the box inside the image (a marker cut by the side of a band or
+    box can still be detected, with a corner on that side)."""
+    corners = np.asarray(corners, np.float32).reshape(-1, 4, 2)
+    x, y = corners[..., 0], corners[..., 1]
+    box = np.asarray(box, np.float32).reshape(-1, 4)
+    x0, y0, x1, y1 = (box[:, k:k + 1] for k in range(4))
+    cut = (((x0 > 0) & (x < x0 + margin)) | ((y0 > 0) & (y < y0 + margin))
+           | ((x1 < width) & (x > x1 - 1 - margin)) | ((y1 < height) & (y > y1 - 1 - margin))).any(axis=1)
+    return np.asarray(ids, np.int64).reshape(-1)[~cut], corners[~cut]
+
+
+def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None):
+    """(ids, corners) found in the band and in the boxes [(tag id, box)] of `grey`, in image pixels,
+    each ID once. With `quick_detect` (a detector with one thresholding pass instead of several,
+    about three times cheaper per marker) the boxes are searched with it first, in one mosaic, and
+    only the boxes whose tag it missed are searched again with `detect`, each on its own: every tag is
+    found as `detect` finds it."""
+    height, width = grey.shape
+    x0, y0, x1, y1 = band
+    ids, corners = detect(grey[y0:y1, x0:x1])
+    found = [within(ids, np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([x0, y0], np.float32),
+                    band, width, height)]
+    boxes = [box for _, box in tag_boxes]
+    if quick_detect is not None and boxes:
+        found.append(detect_in_mosaic(quick_detect, grey, boxes))
+        seen = set(np.asarray(found[-1][0]).reshape(-1).tolist())
+        boxes = [box for tag, box in tag_boxes if tag not in seen]
+    for box in boxes:   # few: each on its own, as the full search sees it
+        bx0, by0, bx1, by1 = box
+        ids, corners = detect(grey[by0:by1, bx0:bx1])
+        found.append(within(ids, np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([bx0, by0], np.float32),
+                            box, width, height))
+    ids = np.concatenate([np.asarray(i, np.int64).reshape(-1) for i, _ in found])
+    corners = np.concatenate([np.asarray(c, np.float32).reshape(-1, 4, 2) for _, c in found])
     _, first = np.unique(ids, return_index=True)
     keep = np.sort(first)
     return ids[keep], corners[keep]

@@ -5,7 +5,7 @@ from tycho_common.params import Param, one_of, positive, read_params
 from tycho_common import aruco
 from tycho_tracker.edges import corners_from_edges
 from tycho_tracker.positions import SUBPIXELS, positions_message
-from tycho_tracker.regions import RegionSearch, detect_in_boxes
+from tycho_tracker.regions import RegionSearch, detect_in_regions
 
 
 def _dictionary(name):
@@ -29,10 +29,10 @@ TRACKER_PARAMS = (
     Param('edge_refinement', False, bool, 'true: refine each marker\'s corners from lines fitted to its '
           'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
           'OpenCV\'s corners, as the original'),
-    Param('search', 'full', str, 'regions: around each tag\'s predicted position, plus one of ~search_bands '
+    Param('search', 'regions', str, 'regions: around each tag\'s predicted position, plus one of ~search_bands '
           'bands of the image per frame (a new tag is found within ~search_bands frames); full: the whole image '
           'every frame, as the original', one_of('regions', 'full')),
-    Param('search_bands', 4, int, 'with ~search regions: bands the image is cut into, one searched per frame',
+    Param('search_bands', 6, int, 'with ~search regions: bands the image is cut into, one searched per frame',
           positive),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
@@ -57,16 +57,23 @@ def detector_overrides(has_param, get_param):
     return {name: get_param('~' + name) for name in sorted(names) if has_param('~' + name)}
 
 
+QUICK_WINDOW = {'adaptiveThreshWinSizeMin': 5, 'adaptiveThreshWinSizeMax': 5}   # px, one thresholding pass
+
+
 class MarkerTracker(object):
     """Markers of one camera's grey images: detection (in the whole image, or with `search` 'regions'
     around the tags' predicted positions and one band of the image per frame: tycho_tracker.regions),
     then (with `edge_refinement`) corners from the edges."""
 
     def __init__(self, dictionary=aruco.DEFAULT_DICTIONARY, detector_overrides=None, edge_refinement=False,
-                 search='full', search_bands=4):
+                 search='regions', search_bands=6):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
         self.regions = RegionSearch(search_bands) if search == 'regions' else None
+        # Around a tag seen in the last frame one thresholding window finds it (the others are
+        # searched again with the full detector where it did not).
+        self.quick = aruco.MarkerDetector(dictionary, dict(detector_overrides or {}, **QUICK_WINDOW)) \
+            if search == 'regions' else None
 
     @classmethod
     def from_config(cls, config):
@@ -81,7 +88,8 @@ class MarkerTracker(object):
         if self.regions is None:
             ids, corners = self.detector.detect(grey)
         else:
-            ids, corners = detect_in_boxes(self.detector.detect, grey, self.regions.boxes(t, grey.shape[1], grey.shape[0]))
+            band, boxes = self.regions.boxes(t, grey.shape[1], grey.shape[0])
+            ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick.detect)
             self.regions.update(t, ids, corners)
         if self.edge_refinement:
             corners = corners_from_edges(grey, corners)

@@ -11,10 +11,9 @@ from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
-# This 2-core machine cannot run the simulator and three full-frame trackers at 15 fps (frames are
-# dropped, images arrive 0.2–0.4 s late and out of order between cameras): the arena runs at half
-# speed on simulated time, as a real-time system would run on adequate hardware.
-SLOW = {'use_sim_time': 'true', 'real_time_factor': 0.5}
+# Real time on simulated time: the arena paces /clock at real_time_factor 1, the whole pipeline keeps
+# 3 × 15 fps on a 2-core machine (tests/benchmarks/pipeline_realtime.py); waits are in simulated time.
+REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
 
 
 def record_run(ros, launch, calibration_dir, until, **args):
@@ -33,7 +32,7 @@ def record_run(ros, launch, calibration_dir, until, **args):
                         'fused output for every robot')
     end = clock.now() + 15.0 if until is None else until
     try:
-        clock.wait_until(end, timeout=(end - clock.now()) / SLOW['real_time_factor'] * 4 + 30)
+        clock.wait_until(end, timeout=(end - clock.now()) / REAL_TIME['real_time_factor'] * 4 + 30)
     finally:
         clock.stop()
     recorded = recorder.stop()
@@ -46,7 +45,7 @@ def fused(recorded, j):
 
 
 def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
-    recorded, tracks = record_run(ros, launch, calibration_dir, None, seed=21, **SLOW)
+    recorded, tracks = record_run(ros, launch, calibration_dir, None, seed=21, **REAL_TIME)
     assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
     positions, yaws = [], []
     for j in range(ROBOTS):
@@ -68,7 +67,7 @@ def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
 def test_losing_camera_2(ros, launch, calibration_dir):
     # Simulated seconds: camera 2 off for 10 s, back, then off for 20 s.
     recorded, tracks = record_run(ros, launch, calibration_dir, 64.0, seed=22,
-                                  camera_outages='[[2,20,30],[2,40,60]]', **SLOW)
+                                  camera_outages='[[2,20,30],[2,40,60]]', **REAL_TIME)
     info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
     gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
     assert len(gaps) == 2, gaps

@@ -149,6 +149,6 @@ def test_aruco_record_launch():
 
 
 def test_the_trackers_search():
-    assert load('multi_camera.launch', camera='sim', fusion='none').params['/camera_1/tracker/search'].value == 'full'
-    regions = load('multi_camera.launch', camera='sim', fusion='none', search='regions')
-    assert all(regions.params['/camera_%d/tracker/search' % i].value == 'regions' for i in range(3))
+    assert load('multi_camera.launch', camera='sim', fusion='none').params['/camera_1/tracker/search'].value == 'regions'
+    full = load('multi_camera.launch', camera='sim', fusion='none', search='full')
+    assert all(full.params['/camera_%d/tracker/search' % i].value == 'full' for i in range(3))

@@ -61,6 +61,20 @@ def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
     assert search.boxes(1.1, 1620, 1220) == (search.band(1), [])
 
 
+def test_a_stream_starts_with_the_whole_image_and_large_markers_widen_the_bands():
+    search = RegionSearch(bands=6, overlap=64, lost_after=0.5)
+    assert search.boxes(10.0, 160, 120) == ((0, 0, 160, 120), [])           # the first frame: all of it
+    big = np.array([[[40, 20], [120, 20], [120, 100], [40, 100]]], float)  # an 80 px marker
+    bands = []
+    for k in range(6):                                                      # one cycle of bands ...
+        search.update(10.0 + 0.1 * k, np.array([23]), big)
+        bands.append(search.boxes(10.1 + 0.1 * k, 160, 120)[0])
+    assert any(y0 <= 16 and y1 >= 104 for _, y0, _, y1 in bands)           # ... one holds it with a margin
+    assert search.boxes(11.5, 160, 120) == ((0, 0, 160, 120), [])           # after a pause: all of it again
+    search.update(11.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
+    assert search.boxes(11.1, 320, 240)[0] == (0, 0, 320, 240)              # a new image size: all of it
+
+
 def trackers():
     with open(PIPELINE_DETECTOR) as stream:
         config = yaml.safe_load(stream)

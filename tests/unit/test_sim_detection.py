@@ -29,7 +29,7 @@ def whole_tag_inside(camera, marker_corners):
 def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
     arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean')
     with open(PIPELINE_DETECTOR) as stream:
-        tracker = MarkerTracker.from_config(yaml.safe_load(stream))
+        tracker = MarkerTracker.from_config(dict(yaml.safe_load(stream), search='full'))   # each frame on its own
     checked = 0
     for _ in range(2):
         arena.step(1.1)
@@ -88,7 +88,7 @@ def test_misreads_on_purpose_show_in_one_camera_only():
     from tycho_sim.misreads import decoys, misread_rng
     arena = Arena(scenario='robots', robot_ids=range(10), seed=3, realism='clean')
     with open(PIPELINE_DETECTOR) as stream:
-        tracker = MarkerTracker.from_config(yaml.safe_load(stream))
+        tracker = MarkerTracker.from_config(dict(yaml.safe_load(stream), search='full'))   # each frame on its own
     camera, renderer = arena.cameras[2], arena.renderers[2]
     truths = {t.tag_id: t for t in arena.ground_truth()}
 

@@ -29,15 +29,21 @@ def tags_in_view(camera, truths, arena_origin):
     return inside
 
 
-def detection_tally(camera, reports, truths, arena_origin):
+def detection_tally(camera, reports, truths, arena_origin, entry_frames=0):
     """(tags in view, of them reported, [(stamp, missed tag id)]) over `reports` [(stamp, reported
-    IDs)] of one camera, for the stamps whose ground truth is in `truths` (truth_by_stamp)."""
+    IDs)] of one camera, for the stamps whose ground truth is in `truths` (truth_by_stamp). With
+    `entry_frames` a tag counts as in view only once it was in view in that many reports before
+    (a tracker's stated bound for finding a tag that enters the view)."""
     expected = found = 0
     missed = []
+    history = collections.deque(maxlen=entry_frames)
     for stamp, reported in reports:
         if stamp not in truths:
             continue
         in_view = tags_in_view(camera, truths[stamp], arena_origin)
+        settled = set(in_view).intersection(*history) if len(history) == entry_frames else set()
+        history.append(in_view)
+        in_view = settled if entry_frames else in_view
         expected += len(in_view)
         found += len(in_view & set(reported))
         missed += [(stamp, tag_id) for tag_id in sorted(in_view - set(reported))]

@@ -4,15 +4,19 @@ per frame, instead of the whole frame every time.
 Each tag seen recently gets a box: its last corners, moved by its speed over the time since, grown by
 `margin` px (the thresholding and the marker's white border need room around it). The image is cut into
 `bands` horizontal bands overlapping by `overlap` px (more than a marker's side, so a marker on a cut is
-wholly in one band); frame k also searches band k mod `bands`. So a tag entering the view, or lost and
-reappearing elsewhere, is found within `bands` frames; a tag that keeps being seen is found in every
-frame, as by the full-frame search.
+wholly in one band; markers seen larger than that widen it); frame k also searches band k mod
+`bands`. So a tag entering the view, or lost and reappearing elsewhere, is found within `bands` frames;
+a tag that keeps being seen is found in every frame, as by the full-frame search. The first frame of a
+stream (a new image size, or after a pause of more than `lost_after`) is searched whole: a single image
+sent on its own is searched as the full search would.
 
 The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
 (each with a replicated border, so that no edge appears where boxes meet) and searched in one detector
 call: a call costs about 0.2 ms on top of its pixels, which at 50 tags would be 10 ms a frame. A tag
 found twice (boxes may overlap) is kept once.
 """
+import math
+
 import cv2
 import numpy as np
 
@@ -33,20 +37,23 @@ class RegionSearch(object):
         self.lost_after, self.max_speed = lost_after, max_speed
         self.size = None
         self.frame = 0
-        self.tags = {}   # id → (time, corners (4, 2), velocity px/s (2,))
+        self.last_time = -float('inf')
+        self.largest = 0.0   # px, the largest marker extent seen lately
+        self.tags = {}       # id → (time, corners (4, 2), velocity px/s (2,))
 
     def band(self, k):
         """Box of band k of the current image."""
         width, height = self.size
         step = height / float(self.bands)
-        return (0, max(0, int(k * step) - self.overlap // 2), width,
-                min(height, int((k + 1) * step) + self.overlap // 2))
+        overlap = max(self.overlap, int(math.ceil(1.5 * self.largest)))
+        return (0, max(0, int(k * step) - overlap // 2), width, min(height, int((k + 1) * step) + overlap // 2))
 
     def boxes(self, t, width, height):
         """(band, [(tag id, its box) for the boxes not inside the band]) to search in the frame taken at
         `t` (s) of a width × height image."""
-        if self.size != (width, height):
-            self.size, self.tags = (width, height), {}
+        if self.size != (width, height) or not 0 <= t - self.last_time <= self.lost_after:
+            self.size, self.tags, self.largest = (width, height), {}, 0.0
+            return (0, 0, width, height), []
         band = self.band(self.frame % self.bands)
         if not self.tags:
             return band, []
@@ -69,7 +76,11 @@ class RegionSearch(object):
     def update(self, t, ids, corners):
         """What the frame taken at `t` showed: ids (n,), corners (n, 4, 2) in image pixels."""
         self.frame += 1
-        for tag, quad in zip(ids.tolist(), np.asarray(corners, np.float64)):
+        self.last_time = t
+        corners = np.asarray(corners, np.float64).reshape(-1, 4, 2)
+        extent = (corners.max(axis=1) - corners.min(axis=1)).max() if len(corners) else 0.0
+        self.largest = max(float(extent), 0.9 * self.largest)
+        for tag, quad in zip(ids.tolist(), corners):
             velocity = np.zeros(2)
             if tag in self.tags:
                 seen, previous, _ = self.tags[tag]

@@ -115,3 +115,14 @@ def test_freed_frames_are_reused_instead_of_faulted_in_again():
     print('page faults for 50 frames in a worker thread: %(default)d by default, %(kept)d with keep_freed_memory'
           % faults)
     assert faults['default'] > 50 * 400 and faults['kept'] < faults['default'] / 10
+
+
+def test_the_simulators_image_bytes_are_genpys_serialisation():
+    import genpy
+    from tycho_sim.messages import image_bytes
+    frame = np.random.default_rng(3).integers(0, 256, (7, 5, 3), dtype=np.uint8)
+    stamp = genpy.Time(1797000000, 123456789)
+    msg = Image(height=7, width=5, encoding='bgr8', step=15, data=frame.tobytes())
+    msg.header.seq, msg.header.stamp, msg.header.frame_id = 12, stamp, 'camera_2'
+    data = image_bytes(frame, stamp, 'camera_2', seq=12)
+    assert data[4:] == bytes(serialised(msg)) and int.from_bytes(data[:4], 'little') == len(data) - 4

@@ -13,13 +13,13 @@ from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world
 from tycho_tracker.positions import frame_of_message, usable_markers
-from tycho_tracker.tracker import TRACKER_PARAMS
+from tycho_tracker.tracker import DEFAULTS
 
 pytestmark = pytest.mark.integration
 
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
 ROBOTS = 20
-SEARCH_BANDS = next(p.default for p in TRACKER_PARAMS if p.name == 'search_bands')   # the launch files' own
+SEARCH_BANDS = DEFAULTS['search_bands']   # the launch files' own
 
 
 def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibration_dir):

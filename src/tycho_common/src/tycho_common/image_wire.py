@@ -160,12 +160,11 @@ class ImageSubscription(object):
         self.pool = BufferPool()
         self.publisher = None        # XML-RPC URI of the publisher read
         self.publisher_name = None   # its caller id
-        self._thread = None
 
     def start(self):
-        self._thread = threading.Thread(target=self._run, name='image-reader %s' % self.topic)
-        self._thread.daemon = True
-        self._thread.start()
+        thread = threading.Thread(target=self._run, name='image-reader %s' % self.topic)
+        thread.daemon = True
+        thread.start()
 
     def release(self, image):
         self.pool.give(image.buffer)

@@ -43,7 +43,7 @@ def detection_tally(camera, reports, truths, arena_origin, entry_frames=0):
         in_view = tags_in_view(camera, truths[stamp], arena_origin)
         settled = set(in_view).intersection(*history) if len(history) == entry_frames else set()
         history.append(in_view)
-        in_view = settled if entry_frames else in_view
+        in_view = settled
         expected += len(in_view)
         found += len(in_view & set(reported))
         missed += [(stamp, tag_id) for tag_id in sorted(in_view - set(reported))]

@@ -12,16 +12,14 @@ sent on its own is searched as the full search would.
 
 The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
 (each with a replicated border, so that no edge appears where boxes meet) and searched in one detector
-call: a call costs about 0.2 ms on top of its pixels, which at 50 tags would be 10 ms a frame. A tag
-found twice (boxes may overlap) is kept once.
+call with a cheaper detector (detect_in_regions). A tag found twice (boxes may overlap) is kept once.
 """
 import math
 
 import cv2
 import numpy as np
 
-Box = tuple   # (x0, y0, x1, y1), pixels, x1 and y1 excluded
-
+# Boxes are (x0, y0, x1, y1) in pixels, x1 and y1 excluded.
 MOSAIC_WIDTH = 1024   # px, rows of boxes in the mosaic
 TILE_BORDER = 8       # px of replicated border around each box: more than the thresholding's reach
 CUT_MARGIN = 2.0      # px: a marker with a corner this close to a band's or box's inner side is cut by it
@@ -30,7 +28,7 @@ CUT_MARGIN = 2.0      # px: a marker with a corner this close to a band's or box
 class RegionSearch(object):
     """The band and boxes of each frame and what was found in them; one per camera."""
 
-    def __init__(self, bands=4, margin=24, overlap=64, lost_after=0.5, max_speed=2000.0):
+    def __init__(self, bands, margin=24, overlap=64, lost_after=0.5, max_speed=2000.0):
         if bands < 1:
             raise ValueError('bands must be at least 1')
         self.bands, self.margin, self.overlap = bands, margin, overlap
@@ -138,9 +136,9 @@ def detect_in_mosaic(detect, grey, boxes, border=TILE_BORDER):
     boxes, places = np.array(boxes, np.float32).reshape(-1, 4), np.array(places, np.float32).reshape(-1, 2)
     centres = corners.mean(axis=1)[:, None, :]
     low, high = places[None], (places + boxes[:, 2:] - boxes[:, :2])[None]
-    inside = ((centres >= low) & (centres < high)).all(axis=2)
-    tile = inside.argmax(axis=1)
-    found = inside.any(axis=1)
+    holds = ((centres >= low) & (centres < high)).all(axis=2)
+    tile = holds.argmax(axis=1)
+    found = holds.any(axis=1)
     ids, corners, tile = ids[found], corners[found], tile[found]
     corners = corners + (boxes[tile, :2] - places[tile])[:, None, :]
     return within(ids, corners, boxes[tile], image_width, image_height)
@@ -160,27 +158,27 @@ def within(ids, corners, box, width, height, margin=CUT_MARGIN):
     return np.asarray(ids, np.int64).reshape(-1)[~cut], corners[~cut]
 
 
+def detect_in_box(detect, grey, box):
+    """(ids, corners in image pixels) of detect(image) on `box` of `grey`, less the markers it cuts."""
+    x0, y0, x1, y1 = box
+    ids, corners = detect(grey[y0:y1, x0:x1])
+    corners = np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([x0, y0], np.float32)
+    return within(ids, corners, box, grey.shape[1], grey.shape[0])
+
+
 def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None):
     """(ids, corners) found in the band and in the boxes [(tag id, box)] of `grey`, in image pixels,
     each ID once. With `quick_detect` (a detector with one thresholding pass instead of several,
     about three times cheaper per marker) the boxes are searched with it first, in one mosaic, and
     only the boxes whose tag it missed are searched again with `detect`, each on its own: every tag is
     found as `detect` finds it."""
-    height, width = grey.shape
-    x0, y0, x1, y1 = band
-    ids, corners = detect(grey[y0:y1, x0:x1])
-    found = [within(ids, np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([x0, y0], np.float32),
-                    band, width, height)]
+    found = [detect_in_box(detect, grey, band)]
     boxes = [box for _, box in tag_boxes]
     if quick_detect is not None and boxes:
         found.append(detect_in_mosaic(quick_detect, grey, boxes))
         seen = set(np.asarray(found[-1][0]).reshape(-1).tolist())
         boxes = [box for tag, box in tag_boxes if tag not in seen]
-    for box in boxes:   # few: each on its own, as the full search sees it
-        bx0, by0, bx1, by1 = box
-        ids, corners = detect(grey[by0:by1, bx0:bx1])
-        found.append(within(ids, np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([bx0, by0], np.float32),
-                            box, width, height))
+    found += [detect_in_box(detect, grey, box) for box in boxes]   # few: each on its own, as the full search sees it
     ids = np.concatenate([np.asarray(i, np.int64).reshape(-1) for i, _ in found])
     corners = np.concatenate([np.asarray(c, np.float32).reshape(-1, 4, 2) for _, c in found])
     _, first = np.unique(ids, return_index=True)

@@ -57,6 +57,7 @@ def detector_overrides(has_param, get_param):
     return {name: get_param('~' + name) for name in sorted(names) if has_param('~' + name)}
 
 
+DEFAULTS = {param.name: param.default for param in TRACKER_PARAMS}
 QUICK_WINDOW = {'adaptiveThreshWinSizeMin': 5, 'adaptiveThreshWinSizeMax': 5}   # px, one thresholding pass
 
 
@@ -65,8 +66,9 @@ class MarkerTracker(object):
     around the tags' predicted positions and one band of the image per frame: tycho_tracker.regions),
     then (with `edge_refinement`) corners from the edges."""
 
-    def __init__(self, dictionary=aruco.DEFAULT_DICTIONARY, detector_overrides=None, edge_refinement=False,
-                 search='regions', search_bands=6):
+    def __init__(self, dictionary=DEFAULTS['dictionary'], detector_overrides=None,
+                 edge_refinement=DEFAULTS['edge_refinement'], search=DEFAULTS['search'],
+                 search_bands=DEFAULTS['search_bands']):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
         self.regions = RegionSearch(search_bands) if search == 'regions' else None

@@ -13,13 +13,14 @@ from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world
 from tycho_tracker.positions import frame_of_message, usable_markers
+from tycho_tracker.regions import frames_to_find
 from tycho_tracker.tracker import DEFAULTS
 
 pytestmark = pytest.mark.integration
 
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
 ROBOTS = 20
-SEARCH_BANDS = DEFAULTS['search_bands']   # the launch files' own
+ENTRY_BOUND = frames_to_find(DEFAULTS['search_bands'])   # frames to find a new tag, with the launch files' bands
 
 
 def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibration_dir):
@@ -81,9 +82,9 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
             assert tags & previous <= out, 'tracked twice, not published: %s' % ((tags & previous) - out)
             held += len(tags - out)
             previous = tags
-        # A tag entering the view is found by its ~search_bands-th frame in view (the region search's
+        # A tag entering the view is found by its ENTRY_BOUND-th frame in view (the region search's
         # bound, tested in tests/unit/test_regions.py): it counts as in view from that frame on.
-        expected, found, missed = detection_tally(camera, reports, truths, ARENA_ORIGIN, SEARCH_BANDS - 1)
+        expected, found, missed = detection_tally(camera, reports, truths, ARENA_ORIGIN, ENTRY_BOUND - 1)
         positions, yaws, unmatched = camera_errors(odom, truths)
         rate = found / float(max(expected, 1))
         missed = ['%s tag %d at %s' % (camera.name, j, camera.project(marker_corners_world(

@@ -6,12 +6,13 @@ import yaml
 
 from tycho_sim.arena import Arena
 from tycho_common.aruco import MarkerDetector, marker_image
-from tycho_tracker.regions import RegionSearch, detect_in_mosaic, detect_in_regions, mosaic_layout
-from tycho_tracker.tracker import MarkerTracker
+from tycho_tracker.regions import RegionSearch, detect_in_mosaic, detect_in_regions, frames_to_find, mosaic_layout
+from tycho_tracker.tracker import DEFAULTS, MarkerTracker
 
 PIPELINE_DETECTOR = __import__('os').path.join(
     __import__('rospkg').RosPack().get_path('tycho_launchers'), 'config', 'tracker_detector.yaml')
-BANDS = 6
+BANDS = DEFAULTS['search_bands']   # the launch files' own
+BOUND = frames_to_find(BANDS)
 
 
 def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
@@ -33,6 +34,10 @@ def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
     ids, _ = detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [(3, boxes[0]), (11, boxes[1]),
                                                                          (11, (560, 360, 680, 480))])
     assert sorted(ids.tolist()) == [3, 11, 29]
+    # A band searched with the one-window detector (here one that finds nothing), or the full one.
+    nothing = lambda image: (np.zeros(0, np.int64), np.zeros((0, 4, 2), np.float32))  # noqa: E731
+    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=False)[0].size == 0
+    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=True)[0].tolist() == [3, 29]
     # A band whose side cuts tag 3 (rows 80 … 120, the band ends at 90): its corners come from the box.
     ids, corners = detect_in_regions(detector.detect, grey, (0, 0, 900, 90), [(3, boxes[0])], detector.detect)
     assert ids.tolist() == [3] and np.abs(corners[0] - truth[3]).max() < 0.05
@@ -41,36 +46,41 @@ def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
 def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
     search = RegionSearch(bands=4, margin=10, overlap=64)
     rows = np.zeros(1220, bool)
-    for k in range(4):
-        box, boxes = search.boxes(k / 15.0, 1620, 1220)
+    detectors = []
+    for k in range(8):
+        box, thorough, boxes = search.boxes(k / 15.0, 1620, 1220)
         assert box[0] == 0 and box[2] == 1620 and boxes == []
-        rows[box[1]:box[3]] = True
+        detectors.append(thorough)
+        if k:                                     # frame 0 (a new stream) is the whole image
+            rows[box[1]:box[3]] = True
         search.update(k / 15.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     assert rows.all()
+    # Then cycles of the four bands, with the full detector and the one-window one in turn.
+    assert detectors == [True, True, True, True, False, False, False, False] and frames_to_find(4) == 8
     square = np.array([[100, 900], [120, 900], [120, 920], [100, 920]], float)
     search.update(0.3, np.array([5]), square[None])
     search.update(0.4, np.array([5]), square[None] + (10, 0))            # 100 px/s to the right
     # At 0.5 s it is predicted at x 120 … 140: a box holds that with the margin.
     search.frame = 1                                                      # band 1 (rows 241 … 642): away
-    band, [(tag, b)] = search.boxes(0.5, 1620, 1220)
+    band, _, [(tag, b)] = search.boxes(0.5, 1620, 1220)
     assert tag == 5 and b[0] <= 100 and b[2] >= 150 and b[1] <= 890 and b[3] >= 930
     search.frame = 3                                                      # band 3 holds the box: no box
-    assert search.boxes(0.5, 1620, 1220)[1] == []
+    assert search.boxes(0.5, 1620, 1220)[2] == []
     search.update(1.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))          # unseen for 0.6 s: forgotten
     search.frame = 1
-    assert search.boxes(1.1, 1620, 1220) == (search.band(1), [])
+    assert search.boxes(1.1, 1620, 1220) == (search.band(1), True, [])
 
 
 def test_a_stream_starts_with_the_whole_image_and_large_markers_widen_the_bands():
     search = RegionSearch(bands=6, overlap=64, lost_after=0.5)
-    assert search.boxes(10.0, 160, 120) == ((0, 0, 160, 120), [])           # the first frame: all of it
+    assert search.boxes(10.0, 160, 120) == ((0, 0, 160, 120), True, [])           # the first frame: all of it
     big = np.array([[[40, 20], [120, 20], [120, 100], [40, 100]]], float)  # an 80 px marker
     bands = []
     for k in range(6):                                                      # one cycle of bands ...
         search.update(10.0 + 0.1 * k, np.array([23]), big)
         bands.append(search.boxes(10.1 + 0.1 * k, 160, 120)[0])
     assert any(y0 <= 16 and y1 >= 104 for _, y0, _, y1 in bands)           # ... one holds it with a margin
-    assert search.boxes(11.5, 160, 120) == ((0, 0, 160, 120), [])           # after a pause: all of it again
+    assert search.boxes(11.5, 160, 120) == ((0, 0, 160, 120), True, [])           # after a pause: all of it again
     search.update(11.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     assert search.boxes(11.1, 320, 240)[0] == (0, 0, 320, 240)              # a new image size: all of it
 
@@ -117,7 +127,7 @@ def test_same_detections_as_the_full_frame_search_entering_leaving_and_reappeari
             last_full[tag] = k
         for tag in seen_full - seen_regions:
             waited.append(k - episode[tag])
-            assert k - episode[tag] < BANDS, 'tag %d missed %d frames after it came into view' % (tag, k - episode[tag])
+            assert k - episode[tag] < BOUND, 'tag %d missed %d frames after it came into view' % (tag, k - episode[tag])
         found_again = found_again or (moved in seen_regions and k >= 66)
         truth = {t.tag_id: t.corners[renderer.camera.name] for t in arena.ground_truth()
                  if renderer.camera.name in t.corners}

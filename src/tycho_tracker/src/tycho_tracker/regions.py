@@ -5,8 +5,12 @@ Each tag seen recently gets a box: its last corners, moved by its speed over the
 `margin` px (the thresholding and the marker's white border need room around it). The image is cut into
 `bands` horizontal bands overlapping by `overlap` px (more than a marker's side, so a marker on a cut is
 wholly in one band; markers seen larger than that widen it); frame k also searches band k mod
-`bands`. So a tag entering the view, or lost and reappearing elsewhere, is found within `bands` frames;
-a tag that keeps being seen is found in every frame, as by the full-frame search. The first frame of a
+`bands`, in one cycle of `bands` frames with the cheap one-window detector, in the next with the full
+one (a third of the cost on average, the image's noise being most of it). So a tag entering the view,
+or lost and reappearing elsewhere, is found within frames_to_find(bands) = 2 × `bands` frames, most
+of them (those the one-window detector finds: 98 % on the simulated arena) within `bands`; a tag
+that keeps being seen
+is found in every frame, as by the full-frame search. The first frame of a
 stream (a new image size, or after a pause of more than `lost_after`) is searched whole: a single image
 sent on its own is searched as the full search would.
 
@@ -23,6 +27,11 @@ import numpy as np
 MOSAIC_WIDTH = 1024   # px, rows of boxes in the mosaic
 TILE_BORDER = 8       # px of replicated border around each box: more than the thresholding's reach
 CUT_MARGIN = 2.0      # px: a marker with a corner this close to a band's or box's inner side is cut by it
+
+
+def frames_to_find(bands):
+    """Frames within which the region search finds a tag that came into view (the stated bound)."""
+    return 2 * bands
 
 
 class RegionSearch(object):
@@ -47,14 +56,16 @@ class RegionSearch(object):
         return (0, max(0, int(k * step) - overlap // 2), width, min(height, int((k + 1) * step) + overlap // 2))
 
     def boxes(self, t, width, height):
-        """(band, [(tag id, its box) for the boxes not inside the band]) to search in the frame taken at
-        `t` (s) of a width × height image."""
+        """(band, thorough, [(tag id, its box) for the boxes not inside the band]) to search in the frame
+        taken at `t` (s) of a width × height image; `thorough`: the band is for the full detector, else
+        for the one-window one."""
         if self.size != (width, height) or not 0 <= t - self.last_time <= self.lost_after:
-            self.size, self.tags, self.largest = (width, height), {}, 0.0
-            return (0, 0, width, height), []
+            self.size, self.tags, self.largest, self.frame = (width, height), {}, 0.0, 0
+            return (0, 0, width, height), True, []
         band = self.band(self.frame % self.bands)
+        thorough = (self.frame // self.bands) % 2 == 0
         if not self.tags:
-            return band, []
+            return band, thorough, []
         tags = sorted(self.tags)
         seen = np.array([self.tags[tag][0] for tag in tags])
         corners = np.array([self.tags[tag][1] for tag in tags])
@@ -69,7 +80,7 @@ class RegionSearch(object):
         for tag, box in zip(tags, zip(x0.tolist(), y0.tolist(), x1.tolist(), y1.tolist())):
             if box[2] > box[0] and box[3] > box[1] and not inside(box, band):
                 boxes.append((tag, box))
-        return band, boxes
+        return band, thorough, boxes
 
     def update(self, t, ids, corners):
         """What the frame taken at `t` showed: ids (n,), corners (n, 4, 2) in image pixels."""
@@ -166,13 +177,13 @@ def detect_in_box(detect, grey, box):
     return within(ids, corners, box, grey.shape[1], grey.shape[0])
 
 
-def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None):
+def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None, thorough=True):
     """(ids, corners) found in the band and in the boxes [(tag id, box)] of `grey`, in image pixels,
     each ID once. With `quick_detect` (a detector with one thresholding pass instead of several,
-    about three times cheaper per marker) the boxes are searched with it first, in one mosaic, and
-    only the boxes whose tag it missed are searched again with `detect`, each on its own: every tag is
-    found as `detect` finds it."""
-    found = [detect_in_box(detect, grey, band)]
+    about three times cheaper) the boxes are searched with it first, in one mosaic, and only the boxes
+    whose tag it missed are searched again with `detect`, each on its own: every tag is found as
+    `detect` finds it. The band is searched with `detect` when `thorough`, else with `quick_detect`."""
+    found = [detect_in_box(detect if thorough or quick_detect is None else quick_detect, grey, band)]
     boxes = [box for _, box in tag_boxes]
     if quick_detect is not None and boxes:
         found.append(detect_in_mosaic(quick_detect, grey, boxes))

@@ -30,10 +30,10 @@ TRACKER_PARAMS = (
           'four edges (about 10 times closer than OpenCV\'s corner refinement on small markers); false: '
           'OpenCV\'s corners, as the original'),
     Param('search', 'regions', str, 'regions: around each tag\'s predicted position, plus one of ~search_bands '
-          'bands of the image per frame (a new tag is found within ~search_bands frames); full: the whole image '
-          'every frame, as the original', one_of('regions', 'full')),
-    Param('search_bands', 6, int, 'with ~search regions: bands the image is cut into, one searched per frame',
-          positive),
+          'bands of the image per frame (a new tag is found within 2 × ~search_bands frames, most within '
+          '~search_bands); full: the whole image every frame, as the original', one_of('regions', 'full')),
+    Param('search_bands', 8, int, 'with ~search regions: bands the image is cut into, one searched per frame, '
+          'alternate cycles with a one-window detector and the full one', positive),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
@@ -90,8 +90,8 @@ class MarkerTracker(object):
         if self.regions is None:
             ids, corners = self.detector.detect(grey)
         else:
-            band, boxes = self.regions.boxes(t, grey.shape[1], grey.shape[0])
-            ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick.detect)
+            band, thorough, boxes = self.regions.boxes(t, grey.shape[1], grey.shape[0])
+            ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick.detect, thorough)
             self.regions.update(t, ids, corners)
         if self.edge_refinement:
             corners = corners_from_edges(grey, corners)

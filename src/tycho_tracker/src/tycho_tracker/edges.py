@@ -29,21 +29,26 @@ def _edge_lines(grey, corners, length):
 
     side = float(length.mean())
     reach = max(MIN_REACH, REACH_OF_SIDE * side)
-    across = np.arange(-reach, reach + 1e-9, PROFILE_STEP)
+    across = np.arange(-reach, reach + 1e-9, PROFILE_STEP, dtype=np.float32)
     count = max(4, int(np.ceil(side * (1 - 2 * EDGE_TRIM) / SAMPLE_SPACING)))
     fractions = np.linspace(EDGE_TRIM, 1 - EDGE_TRIM, count)
     feet = start[:, :, None] + along[:, :, None] * fractions[None, None, :, None]          # n, 4, m, 2
-    samples = feet[..., None, :] + normal[:, :, None, None] * across[:, None]               # n, 4, m, k, 2
-    flat = samples.reshape(-1, len(across), 2).astype(np.float32)
-    profiles = cv2.remap(grey, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
-    steps = np.diff(profiles.reshape(samples.shape[:-1]), axis=-1)                          # n, 4, m, k-1
-    # Dark border inside, bright margin outside; an inverted marker has the opposite polarity.
-    polarity = np.sign(steps.sum(axis=(2, 3)))
-    weights = np.clip(steps * polarity[..., None, None], 0, None)
-    mass = weights.sum(axis=-1)                                                             # n, 4, m
+    # Sample positions (n·4·m, k) per axis, in float32 as remap takes them.
+    xs = feet[..., 0].astype(np.float32).reshape(-1, 1) + np.repeat(normal[..., 0].astype(np.float32), count
+                                                                    ).reshape(-1, 1) * across
+    ys = feet[..., 1].astype(np.float32).reshape(-1, 1) + np.repeat(normal[..., 1].astype(np.float32), count
+                                                                    ).reshape(-1, 1) * across
+    profiles = cv2.remap(grey, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
+    steps = (profiles[:, 1:] - profiles[:, :-1]).reshape(feet.shape[:3] + (len(across) - 1,))  # n, 4, m, k-1
+    # Dark border inside, bright margin outside; an inverted marker has the opposite polarity. (The
+    # steps of a profile add up to its last sample less its first.)
+    rise = (profiles[:, -1] - profiles[:, 0]).reshape(feet.shape[:3])
+    polarity = np.sign(rise.sum(axis=2))
+    weights = steps * polarity[..., None, None].astype(np.float32)
+    np.maximum(weights, 0, out=weights)
+    mass = weights.sum(axis=-1).astype(np.float64)                                          # n, 4, m
     middles = (across[:-1] + across[1:]) / 2
-    offset = (weights * middles).sum(axis=-1) / np.maximum(mass, 1e-12)
+    offset = (weights @ middles) / np.maximum(mass, 1e-12)
     points = feet + normal[:, :, None] * offset[..., None]
 
     # Weighted total least squares line through each edge's points.

@@ -35,7 +35,7 @@ def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
                                                                          (11, (560, 360, 680, 480))])
     assert sorted(ids.tolist()) == [3, 11, 29]
     # A band searched with the one-window detector (here one that finds nothing), or the full one.
-    nothing = lambda image: (np.zeros(0, np.int64), np.zeros((0, 4, 2), np.float32))  # noqa: E731
+    nothing = lambda image, frame_side=None: (np.zeros(0, np.int64), np.zeros((0, 4, 2), np.float32))  # noqa: E731
     assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=False)[0].size == 0
     assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=True)[0].tolist() == [3, 29]
     # A band whose side cuts tag 3 (rows 80 … 120, the band ends at 90): its corners come from the box.

@@ -114,15 +114,32 @@ class MarkerDetector(object):
         self.size = dictionary_size(self.dictionary)
         self.ignored_parameters = []
         self.parameters = make_detector_parameters(parameter_overrides, self.ignored_parameters)
+        self._perimeter_rates = (self.parameters.minMarkerPerimeterRate, self.parameters.maxMarkerPerimeterRate)
+        self._scale = 1.0
         if _NEW_API:
             self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.parameters)
 
-    def detect(self, image):
+    def _scale_perimeters(self, scale):
+        """OpenCV's perimeter limits are rates of the image's longer side: scaled so that a part of a
+        frame is searched with the frame's limits in pixels."""
+        if scale == self._scale:
+            return
+        self._scale = scale
+        self.parameters.minMarkerPerimeterRate = self._perimeter_rates[0] * scale
+        self.parameters.maxMarkerPerimeterRate = self._perimeter_rates[1] * scale
+        if _NEW_API:
+            self._detector.setDetectorParameters(self.parameters)
+
+    def detect(self, image, frame_side=None):
         """(ids, corners) of the markers in `image` (grey or BGR).
 
         ids: int array (n,); corners: float32 array (n, 4, 2), OpenCV's corner order (TL, TR, BR, BL
-        of the printed marker), pixel coordinates with pixel centres at integers.
+        of the printed marker), pixel coordinates with pixel centres at integers. `frame_side`: the
+        longer side (px) of the frame `image` was cut from, whose marker size limits apply (a small
+        box searched with limits relative to its own size would take every speck of noise for a
+        candidate: several times the cost, and quads no frame search would consider).
         """
+        self._scale_perimeters(1.0 if frame_side is None else float(frame_side) / max(image.shape[:2]))
         if _NEW_API:
             corners, ids, _ = self._detector.detectMarkers(image)
         else:

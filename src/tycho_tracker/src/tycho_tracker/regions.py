@@ -2,7 +2,9 @@
 per frame, instead of the whole frame every time.
 
 Each tag seen recently gets a box: its last corners, moved by its speed over the time since, grown by
-`margin` px (the thresholding and the marker's white border need room around it). The image is cut into
+`margin` px (room for the thresholding, the marker's white border, a start or a turn: at 500 px/m
+and 15 fps an e-puck moves at most 4.5 px per frame (0.13 m/s), a turn at 2 rad/s moves a corner
+less than 2 px; a tag moved further, by hand, is lost to its box and found again by the band search). The image is cut into
 `bands` horizontal bands overlapping by `overlap` px (more than a marker's side, so a marker on a cut is
 wholly in one band; markers seen larger than that widen it); frame k also searches band k mod
 `bands`, in one cycle of `bands` frames with the cheap one-window detector, in the next with the full
@@ -37,7 +39,7 @@ def frames_to_find(bands):
 class RegionSearch(object):
     """The band and boxes of each frame and what was found in them; one per camera."""
 
-    def __init__(self, bands, margin=24, overlap=64, lost_after=0.5, max_speed=2000.0):
+    def __init__(self, bands, margin=12, overlap=64, lost_after=0.5, max_speed=2000.0):
         if bands < 1:
             raise ValueError('bands must be at least 1')
         self.bands, self.margin, self.overlap = bands, margin, overlap
@@ -46,7 +48,7 @@ class RegionSearch(object):
         self.frame = 0
         self.last_time = -float('inf')
         self.largest = 0.0   # px, the largest marker extent seen lately
-        self.tags = {}       # id → (time, corners (4, 2), velocity px/s (2,))
+        self.tags = {}       # id → (time, corners (4, 2), velocity (vx, vy) px/s, centre (x, y) px)
 
     def band(self, k):
         """Box of band k of the current image."""
@@ -89,16 +91,16 @@ class RegionSearch(object):
         corners = np.asarray(corners, np.float64).reshape(-1, 4, 2)
         extent = (corners.max(axis=1) - corners.min(axis=1)).max() if len(corners) else 0.0
         self.largest = max(float(extent), 0.9 * self.largest)
-        for tag, quad in zip(ids.tolist(), corners):
-            velocity = np.zeros(2)
-            if tag in self.tags:
-                seen, previous, _ = self.tags[tag]
-                if t > seen:
-                    velocity = (quad - previous).mean(axis=0) / (t - seen)
-                    speed = np.hypot(*velocity)
-                    if speed > self.max_speed:          # a jump (a misread, a tag moved by hand): no prediction
-                        velocity = np.zeros(2)
-            self.tags[tag] = (t, quad, velocity)
+        # Per tag in plain floats: numpy's per-call cost would be most of the work for 2-element vectors.
+        for tag, quad, (x, y) in zip(ids.tolist(), corners, corners.mean(axis=1).tolist()):
+            velocity = (0.0, 0.0)
+            previous = self.tags.get(tag)
+            if previous is not None and t > previous[0]:
+                dt = t - previous[0]
+                velocity = ((x - previous[3][0]) / dt, (y - previous[3][1]) / dt)
+                if math.hypot(*velocity) > self.max_speed:   # a jump (a misread, a tag moved by hand): no prediction
+                    velocity = (0.0, 0.0)
+            self.tags[tag] = (t, quad, velocity, (x, y))
         self.tags = {tag: state for tag, state in self.tags.items() if t - state[0] <= self.lost_after}
 
 
@@ -122,7 +124,8 @@ def mosaic_layout(sizes, width=MOSAIC_WIDTH, border=TILE_BORDER):
 
 
 def detect_in_mosaic(detect, grey, boxes, border=TILE_BORDER):
-    """(ids, corners in image pixels) of one detect(image) call on the boxes of `grey` side by side."""
+    """(ids, corners in image pixels) of one detect(image, frame side) call (a MarkerDetector.detect)
+    on the boxes of `grey` side by side."""
     if not boxes:
         return np.zeros((0,), np.int64), np.zeros((0, 4, 2), np.float32)
     places, (width, height) = mosaic_layout([(b[2] - b[0], b[3] - b[1]) for b in boxes], border=border)
@@ -141,7 +144,7 @@ def detect_in_mosaic(detect, grey, boxes, border=TILE_BORDER):
         if y1 == image_height:
             tile[-border:, :] = 255
         mosaic[y - border:y + (y1 - y0) + border, x - border:x + (x1 - x0) + border] = tile
-    ids, corners = detect(mosaic)
+    ids, corners = detect(mosaic, max(grey.shape))
     ids, corners = np.asarray(ids, np.int64).reshape(-1), np.asarray(corners, np.float32).reshape(-1, 4, 2)
     # Which box each marker's centre lies in, then the marker moved from the mosaic to that box.
     boxes, places = np.array(boxes, np.float32).reshape(-1, 4), np.array(places, np.float32).reshape(-1, 2)
@@ -170,9 +173,10 @@ def within(ids, corners, box, width, height, margin=CUT_MARGIN):
 
 
 def detect_in_box(detect, grey, box):
-    """(ids, corners in image pixels) of detect(image) on `box` of `grey`, less the markers it cuts."""
+    """(ids, corners in image pixels) of detect(image, frame side) on `box` of `grey`, less the markers
+    it cuts."""
     x0, y0, x1, y1 = box
-    ids, corners = detect(grey[y0:y1, x0:x1])
+    ids, corners = detect(grey[y0:y1, x0:x1], max(grey.shape))
     corners = np.asarray(corners, np.float32).reshape(-1, 4, 2) + np.array([x0, y0], np.float32)
     return within(ids, corners, box, grey.shape[1], grey.shape[0])
 

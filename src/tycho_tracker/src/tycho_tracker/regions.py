@@ -4,17 +4,18 @@ per frame, instead of the whole frame every time.
 Each tag seen recently gets a box: its last corners, moved by its speed over the time since, grown by
 `margin` px (room for the thresholding, the marker's white border, a start or a turn: at 500 px/m
 and 15 fps an e-puck moves at most 4.5 px per frame (0.13 m/s), a turn at 2 rad/s moves a corner
-less than 2 px; a tag moved further, by hand, is lost to its box and found again by the band search). The image is cut into
-`bands` horizontal bands overlapping by `overlap` px (more than a marker's side, so a marker on a cut is
-wholly in one band; markers seen larger than that widen it); frame k also searches band k mod
-`bands`, in one cycle of `bands` frames with the cheap one-window detector, in the next with the full
-one (a third of the cost on average, the image's noise being most of it). So a tag entering the view,
-or lost and reappearing elsewhere, is found within frames_to_find(bands) = 2 × `bands` frames, most
-of them (those the one-window detector finds: 98 % on the simulated arena) within `bands`; a tag
-that keeps being seen
-is found in every frame, as by the full-frame search. The first frame of a
-stream (a new image size, or after a pause of more than `lost_after`) is searched whole: a single image
-sent on its own is searched as the full search would.
+less than 2 px; a tag moved further, by hand, is lost to its box and found again by the band search).
+
+The image is cut into `bands` horizontal bands overlapping by `overlap` px (more than a marker's
+extent with its white border, so a marker on a cut is wholly in one band; markers seen larger than
+that widen it); frame k also searches band k mod `bands`, in one cycle of `bands` frames with the
+cheap one-window detector, in the next with the full one (a third of the cost on average, the
+image's noise being most of it). So a tag entering the view, or lost and reappearing elsewhere, is
+found within frames_to_find(bands) = 2 × `bands` frames, most of them (those the one-window detector
+finds: 98 % on the simulated arena) within `bands`; a tag that keeps being seen is found in every
+frame, as by the full-frame search. The first frame of a stream (a new image size, or after a pause
+of more than `lost_after`) is searched whole: a single image sent on its own is searched as the full
+search would.
 
 The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
 (each with a replicated border, so that no edge appears where boxes meet) and searched in one detector
@@ -39,7 +40,7 @@ def frames_to_find(bands):
 class RegionSearch(object):
     """The band and boxes of each frame and what was found in them; one per camera."""
 
-    def __init__(self, bands, margin=12, overlap=64, lost_after=0.5, max_speed=2000.0):
+    def __init__(self, bands, margin=12, overlap=40, lost_after=0.5, max_speed=2000.0):
         if bands < 1:
             raise ValueError('bands must be at least 1')
         self.bands, self.margin, self.overlap = bands, margin, overlap

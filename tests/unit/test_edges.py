@@ -6,7 +6,8 @@ import numpy as np
 from tycho_sim.arena import Arena
 from tycho_common import aruco
 from tycho_common.aruco import MarkerDetector
-from tycho_tracker.edges import corners_from_edges
+from tycho_common.images import GreyFrame
+from tycho_tracker.edges import corners_from_edges, read_boxes
 
 
 def rotated_marker(angle_deg, side=18.0, centre=(60.3, 50.7), supersample=16):
@@ -32,6 +33,21 @@ def test_synthetic_markers_at_every_angle():
         start = truth + np.random.default_rng(angle).uniform(-0.4, 0.4, truth.shape)
         refined = corners_from_edges(grey, start[None])[0]
         assert np.abs(refined - truth).max() < 0.08, (angle, refined - truth)
+
+
+def test_read_boxes_hold_every_pixel_the_refinement_reads():
+    # A small and a large marker: only the pixels inside read_boxes are the image's, the rest noise;
+    # the refined corners are the same as on the whole image.
+    small, small_truth = rotated_marker(30, side=12.0, centre=(30.2, 40.6))
+    large, large_truth = rotated_marker(10, side=60.0, centre=(60.4, 50.2))
+    grey = np.minimum(small, large)
+    corners = np.stack([small_truth, large_truth]) + 0.3
+    frame = GreyFrame(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), cv2.COLOR_BGR2GRAY)
+    frame.grey[:] = np.random.default_rng(2).integers(0, 256, grey.shape, dtype=np.uint8)
+    partial = frame.convert(read_boxes(corners))
+    assert np.array_equal(corners_from_edges(partial, corners), corners_from_edges(grey, corners))
+    assert not np.array_equal(partial, grey)                     # the noise is still there outside
+    assert read_boxes(np.zeros((0, 4, 2))).shape == (0, 4)
 
 
 def test_no_edge_keeps_the_input_corners():

@@ -5,13 +5,14 @@ import io
 import subprocess
 import sys
 
+import cv2
 import numpy as np
 import pytest
 from cv_bridge import CvBridge
 from sensor_msgs.msg import Image
 
 from tycho_common.image_wire import BufferPool, MalformedImage, decode_header, encode_header, parse_image
-from tycho_common.images import grey_of
+from tycho_common.images import GreyFrame, grey_frame_of
 
 
 def serialised(msg):
@@ -72,23 +73,47 @@ def test_buffer_pool_hands_back_what_it_was_given():
     assert bigger is not first and len(bigger) == 1000
 
 
+def whole_grey(msg):
+    frame = grey_frame_of(parse_image(memoryview(serialised(msg))))
+    return frame.convert([(0, 0, frame.shape[1], frame.shape[0])])
+
+
 @pytest.mark.parametrize('encoding, channels', [('mono8', 1), ('8UC1', 1), ('bgr8', 3), ('rgb8', 3), ('bgra8', 4),
                                                 ('rgba8', 4)])
-def test_grey_of_matches_cv_bridge_and_keeps_the_row_step(encoding, channels):
+def test_grey_frame_matches_cv_bridge_and_keeps_the_row_step(encoding, channels):
     msg = image(encoding, 31, 17, channels, seed=channels)
-    grey = grey_of(parse_image(memoryview(serialised(msg))))
+    grey = whole_grey(msg)
     as_bridge_reads = msg if encoding != '8UC1' else Image(height=31, width=17, encoding='mono8', step=17, data=msg.data)
     assert grey.shape == (31, 17) and np.array_equal(grey, CvBridge().imgmsg_to_cv2(as_bridge_reads, 'mono8'))
     # Rows padded to a longer step (cv_bridge reads these wrongly): the same pixels as unpadded rows.
     padded = image(encoding, 31, 17, channels, pad=5, seed=channels)
     rows = np.frombuffer(padded.data, np.uint8).reshape(31, -1)[:, :17 * channels]
-    padded_grey = grey_of(parse_image(memoryview(serialised(padded))))
     unpadded = Image(height=31, width=17, encoding=as_bridge_reads.encoding, step=17 * channels, data=rows.tobytes())
-    assert np.array_equal(padded_grey, CvBridge().imgmsg_to_cv2(unpadded, 'mono8'))
+    assert np.array_equal(whole_grey(padded), CvBridge().imgmsg_to_cv2(unpadded, 'mono8'))
+
+
+@pytest.mark.parametrize('channels', [1, 3])
+def test_grey_frame_converts_and_masks_the_boxes_it_is_given(channels):
+    rng = np.random.default_rng(4)
+    pixels = rng.integers(0, 256, (40, 50, channels) if channels > 1 else (40, 50), dtype=np.uint8)
+    truth = cv2.cvtColor(pixels, cv2.COLOR_BGR2GRAY) if channels > 1 else pixels
+    mask = np.zeros((40, 50), np.uint8)
+    mask[:, 20:] = 255
+    frame = GreyFrame(pixels, cv2.COLOR_BGR2GRAY if channels > 1 else None).masked(mask)
+    frame.grey[:] = 7                                            # what the buffer held before
+    grey = frame.convert([(5, 5, 30, 12), (-3, 30, 60, 99)])     # the second box clipped to the image
+    assert np.array_equal(grey[5:12, 20:30], truth[5:12, 20:30]) and not grey[5:12, 5:20].any()
+    assert np.array_equal(grey[30:, 20:], truth[30:, 20:]) and not grey[30:, :20].any()
+    assert (grey[12:30] == 7).all()                              # nothing asked there: not converted
+    frame.grey[6, 25] = 1
+    frame.convert([(24, 6, 26, 8)])                              # inside a converted box: left as it is
+    assert frame.grey[6, 25] == 1
+    plain = GreyFrame(truth)                                     # grey and no mask: the frame itself
+    assert plain.convert([(0, 0, 5, 5)]) is truth
 
 
 def test_encodings_left_to_cv_bridge():
-    assert all(grey_of(image(encoding, 4, 4, channels)) is None
+    assert all(grey_frame_of(image(encoding, 4, 4, channels)) is None
                for encoding, channels in (('bayer_rggb8', 1), ('mono16', 2), ('8UC3', 3)))
 
 

@@ -181,16 +181,22 @@ class CropSource(object):
             cache = self._cache = (self._vertices, tuple(shape), mask, warning)
         return cache[2], None, cache[3]
 
-    def crop(self, image, now, warn):
-        """(`image` with everything outside the polygon black, None), or (None, problem text) when the
-        file cannot be used; warn(text) once for each new warning (vertices moved into the image)."""
-        mask, problem, warning = self.mask(image.shape, now)
+    def checked_mask(self, shape, now, warn):
+        """(mask of an image of `shape`, None), or (None, problem text) when the file cannot be used;
+        warn(text) once for each new warning (vertices moved into the image)."""
+        mask, problem, warning = self.mask(shape, now)
         if problem:
             return None, problem
         if warning and warning != self._warned:
             warn(warning)
         self._warned = warning
-        return apply_mask(image, mask), None
+        return mask, None
+
+    def crop(self, image, now, warn):
+        """(`image` with everything outside the polygon black, None), or (None, problem text) when the
+        file cannot be used; warn as checked_mask."""
+        mask, problem = self.checked_mask(image.shape, now, warn)
+        return (None, problem) if problem else (apply_mask(image, mask), None)
 
 
 def apply_mask(image, mask):

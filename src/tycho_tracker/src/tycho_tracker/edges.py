@@ -64,6 +64,19 @@ def _edge_lines(grey, corners, length):
     return centre, directions, usable
 
 
+def read_boxes(corners):
+    """(n, 4) int boxes (x0, y0, x1, y1, x1 and y1 excluded) holding every pixel corners_from_edges
+    reads for the markers at `corners` (n, 4, 2): each marker's extent grown by the longest profile
+    reach (that of the largest marker) and a pixel for the interpolation."""
+    corners = np.asarray(corners, np.float64).reshape(-1, 4, 2)
+    if len(corners) == 0:
+        return np.zeros((0, 4), np.int64)
+    edge = np.roll(corners, -1, axis=1) - corners
+    pad = max(MIN_REACH, REACH_OF_SIDE * float(np.hypot(edge[..., 0], edge[..., 1]).max())) + 2
+    low, high = np.floor(corners.min(axis=1) - pad), np.ceil(corners.max(axis=1) + pad) + 1
+    return np.concatenate([low, high], axis=1).astype(np.int64)
+
+
 def corners_from_edges(grey, corners):
     """Refined corners (n, 4, 2) float64 of markers detected at `corners` (n, 4, 2) in the grey image.
 

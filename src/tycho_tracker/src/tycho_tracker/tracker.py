@@ -3,7 +3,8 @@ from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import CAMERA_HEALTH_PARAMS
 from tycho_common.params import Param, one_of, positive, read_params
 from tycho_common import aruco
-from tycho_tracker.edges import corners_from_edges
+from tycho_common.images import GreyFrame
+from tycho_tracker.edges import corners_from_edges, read_boxes
 from tycho_tracker.positions import SUBPIXELS, positions_message
 from tycho_tracker.regions import RegionSearch, detect_in_regions
 
@@ -85,20 +86,24 @@ class MarkerTracker(object):
         params = read_params(TRACKER_PARAMS, lambda name, default: config.pop(name, default))
         return cls(params['dictionary'], config, params['edge_refinement'], params['search'], params['search_bands'])
 
-    def markers(self, grey, t=0.0):
-        """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the grey image taken at `t` (s)."""
+    def markers(self, image, t=0.0):
+        """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the image taken at `t` (s): a grey
+        array, or a tycho_common.images.GreyFrame (converted to grey only where it is searched)."""
+        frame = image if isinstance(image, GreyFrame) else GreyFrame(image)
+        height, width = frame.shape
         if self.regions is None:
-            ids, corners = self.detector.detect(grey)
+            ids, corners = self.detector.detect(frame.convert([(0, 0, width, height)]))
         else:
-            band, thorough, boxes = self.regions.boxes(t, grey.shape[1], grey.shape[0])
+            band, thorough, boxes = self.regions.boxes(t, width, height)
+            grey = frame.convert([band] + [box for _, box in boxes])
             ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick.detect, thorough)
             self.regions.update(t, ids, corners)
         if self.edge_refinement:
-            corners = corners_from_edges(grey, corners)
+            corners = corners_from_edges(frame.convert(read_boxes(corners)), corners)
         return ids, corners
 
-    def messages(self, grey, secs, nsecs):
-        """(positions_stamped, positions_subpixel) messages of the grey image stamped (secs, nsecs)."""
-        ids, corners = self.markers(grey, secs + nsecs * 1e-9)
+    def messages(self, image, secs, nsecs):
+        """(positions_stamped, positions_subpixel) messages of the image (as markers()) stamped (secs, nsecs)."""
+        ids, corners = self.markers(image, secs + nsecs * 1e-9)
         return (positions_message(secs, nsecs, ids, corners),
                 positions_message(secs, nsecs, ids, corners, SUBPIXELS))

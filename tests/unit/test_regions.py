@@ -6,8 +6,9 @@ import yaml
 
 from tycho_sim.arena import Arena
 from tycho_common.aruco import MarkerDetector, marker_image
-from tycho_tracker.regions import RegionSearch, detect_in_mosaic, detect_in_regions, frames_to_find, mosaic_layout
-from tycho_tracker.tracker import DEFAULTS, MarkerTracker
+from tycho_tracker.regions import (ALL, FIRST, OTHERS, RegionSearch, detect_in_mosaic, detect_in_regions, frames_to_find,
+                                   mosaic_layout)
+from tycho_tracker.tracker import DEFAULTS, MarkerTracker, window_split
 
 PIPELINE_DETECTOR = __import__('os').path.join(
     __import__('rospkg').RosPack().get_path('tycho_launchers'), 'config', 'tracker_detector.yaml')
@@ -34,10 +35,10 @@ def test_mosaic_places_boxes_in_rows_and_maps_markers_back_to_the_image():
     ids, _ = detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [(3, boxes[0]), (11, boxes[1]),
                                                                          (11, (560, 360, 680, 480))])
     assert sorted(ids.tolist()) == [3, 11, 29]
-    # A band searched with the one-window detector (here one that finds nothing), or the full one.
+    # A band searched with its own detector (here one that finds nothing), or with the full one.
     nothing = lambda image, frame_side=None: (np.zeros(0, np.int64), np.zeros((0, 4, 2), np.float32))  # noqa: E731
-    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=False)[0].size == 0
-    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, thorough=True)[0].tolist() == [3, 29]
+    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing, nothing)[0].size == 0
+    assert detect_in_regions(detector.detect, grey, (0, 0, 900, 200), [], nothing)[0].tolist() == [3, 29]
     # A band whose side cuts tag 3 (rows 80 … 120, the band ends at 90): its corners come from the box.
     ids, corners = detect_in_regions(detector.detect, grey, (0, 0, 900, 90), [(3, boxes[0])], detector.detect)
     assert ids.tolist() == [3] and np.abs(corners[0] - truth[3]).max() < 0.05
@@ -48,15 +49,15 @@ def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
     rows = np.zeros(1220, bool)
     detectors = []
     for k in range(8):
-        box, thorough, boxes = search.boxes(k / 15.0, 1620, 1220)
+        box, windows, boxes = search.boxes(k / 15.0, 1620, 1220)
         assert box[0] == 0 and box[2] == 1620 and boxes == []
-        detectors.append(thorough)
+        detectors.append(windows)
         if k:                                     # frame 0 (a new stream) is the whole image
             rows[box[1]:box[3]] = True
         search.update(k / 15.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     assert rows.all()
-    # Then cycles of the four bands, with the full detector and the one-window one in turn.
-    assert detectors == [True, True, True, True, False, False, False, False] and frames_to_find(4) == 8
+    # Then cycles of the four bands, with all thresholding windows but the first, then the first.
+    assert detectors == [ALL] + [OTHERS] * 3 + [FIRST] * 4 and frames_to_find(4) == 8
     square = np.array([[100, 900], [120, 900], [120, 920], [100, 920]], float)
     search.update(0.3, np.array([5]), square[None])
     search.update(0.4, np.array([5]), square[None] + (10, 0))            # 100 px/s to the right
@@ -68,21 +69,29 @@ def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
     assert search.boxes(0.5, 1620, 1220)[2] == []
     search.update(1.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))          # unseen for 0.6 s: forgotten
     search.frame = 1
-    assert search.boxes(1.1, 1620, 1220) == (search.band(1), True, [])
+    assert search.boxes(1.1, 1620, 1220) == (search.band(1), OTHERS, [])
 
 
 def test_a_stream_starts_with_the_whole_image_and_large_markers_widen_the_bands():
     search = RegionSearch(bands=6, overlap=64, lost_after=0.5)
-    assert search.boxes(10.0, 160, 120) == ((0, 0, 160, 120), True, [])           # the first frame: all of it
+    assert search.boxes(10.0, 160, 120) == ((0, 0, 160, 120), ALL, [])           # the first frame: all of it
     big = np.array([[[40, 20], [120, 20], [120, 100], [40, 100]]], float)  # an 80 px marker
     bands = []
     for k in range(6):                                                      # one cycle of bands ...
         search.update(10.0 + 0.1 * k, np.array([23]), big)
         bands.append(search.boxes(10.1 + 0.1 * k, 160, 120)[0])
     assert any(y0 <= 16 and y1 >= 104 for _, y0, _, y1 in bands)           # ... one holds it with a margin
-    assert search.boxes(11.5, 160, 120) == ((0, 0, 160, 120), True, [])           # after a pause: all of it again
+    assert search.boxes(11.5, 160, 120) == ((0, 0, 160, 120), ALL, [])           # after a pause: all of it again
     search.update(11.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     assert search.boxes(11.1, 320, 240)[0] == (0, 0, 320, 240)              # a new image size: all of it
+
+
+def test_the_band_cycles_split_the_full_detectors_thresholding_windows():
+    first, others = window_split(MarkerDetector().parameters)            # Tycho's: 3, 5, 7, 9 px
+    assert first == {'adaptiveThreshWinSizeMin': 3, 'adaptiveThreshWinSizeMax': 3}
+    assert others == {'adaptiveThreshWinSizeMin': 5, 'adaptiveThreshWinSizeMax': 9}
+    one = MarkerDetector(parameter_overrides={'adaptiveThreshWinSizeMin': 7, 'adaptiveThreshWinSizeMax': 7})
+    assert window_split(one.parameters) == ({'adaptiveThreshWinSizeMin': 7, 'adaptiveThreshWinSizeMax': 7}, None)
 
 
 def trackers():

@@ -9,11 +9,12 @@ less than 2 px; a tag moved further, by hand, is lost to its box and found again
 The image is cut into `bands` horizontal bands overlapping by `overlap` px (more than a marker's
 extent with its white border, so a marker on a cut is wholly in one band; markers seen larger than
 that widen it); frame k also searches band k mod `bands`, in one cycle of `bands` frames with the
-cheap one-window detector, in the next with the full one (a third of the cost on average, the
-image's noise being most of it). So a tag entering the view, or lost and reappearing elsewhere, is
-found within frames_to_find(bands) = 2 × `bands` frames, most of them (those the one-window detector
-finds: 98 % on the simulated arena) within `bands`; a tag that keeps being seen is found in every
-frame, as by the full-frame search. The first frame of a stream (a new image size, or after a pause
+full detector's thresholding windows but the first, in the next with the first one alone (the
+image's noise makes each window's pass cost about the same: this halves the band's cost, and each
+band still gets every window within two cycles). So a tag entering the view, or lost and
+reappearing elsewhere, is found within frames_to_find(bands) = 2 × `bands` frames, most of them
+(those the first window finds: 99 % on the simulated arena) within `bands`; a tag that keeps being
+seen is found in every frame, as by the full-frame search. The first frame of a stream (a new image size, or after a pause
 of more than `lost_after`) is searched whole: a single image sent on its own is searched as the full
 search would.
 
@@ -30,6 +31,7 @@ import numpy as np
 MOSAIC_WIDTH = 1024   # px, rows of boxes in the mosaic
 TILE_BORDER = 8       # px of replicated border around each box: more than the thresholding's reach
 CUT_MARGIN = 2.0      # px: a marker with a corner this close to a band's or box's inner side is cut by it
+ALL, OTHERS, FIRST = 'all', 'others', 'first'   # the thresholding windows a band is searched with
 
 
 def frames_to_find(bands):
@@ -59,16 +61,16 @@ class RegionSearch(object):
         return (0, max(0, int(k * step) - overlap // 2), width, min(height, int((k + 1) * step) + overlap // 2))
 
     def boxes(self, t, width, height):
-        """(band, thorough, [(tag id, its box) for the boxes not inside the band]) to search in the frame
-        taken at `t` (s) of a width × height image; `thorough`: the band is for the full detector, else
-        for the one-window one."""
+        """(band, windows, [(tag id, its box) for the boxes not inside the band]) to search in the frame
+        taken at `t` (s) of a width × height image; `windows`: the thresholding windows to search the
+        band with, ALL (the whole image, a new stream), OTHERS (all but the first) or FIRST."""
         if self.size != (width, height) or not 0 <= t - self.last_time <= self.lost_after:
             self.size, self.tags, self.largest, self.frame = (width, height), {}, 0.0, 0
-            return (0, 0, width, height), True, []
+            return (0, 0, width, height), ALL, []
         band = self.band(self.frame % self.bands)
-        thorough = (self.frame // self.bands) % 2 == 0
+        windows = OTHERS if (self.frame // self.bands) % 2 == 0 else FIRST
         if not self.tags:
-            return band, thorough, []
+            return band, windows, []
         tags = sorted(self.tags)
         seen = np.array([self.tags[tag][0] for tag in tags])
         corners = np.array([self.tags[tag][1] for tag in tags])
@@ -83,7 +85,7 @@ class RegionSearch(object):
         for tag, box in zip(tags, zip(x0.tolist(), y0.tolist(), x1.tolist(), y1.tolist())):
             if box[2] > box[0] and box[3] > box[1] and not inside(box, band):
                 boxes.append((tag, box))
-        return band, thorough, boxes
+        return band, windows, boxes
 
     def update(self, t, ids, corners):
         """What the frame taken at `t` showed: ids (n,), corners (n, 4, 2) in image pixels."""
@@ -182,13 +184,13 @@ def detect_in_box(detect, grey, box):
     return within(ids, corners, box, grey.shape[1], grey.shape[0])
 
 
-def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None, thorough=True):
-    """(ids, corners) found in the band and in the boxes [(tag id, box)] of `grey`, in image pixels,
-    each ID once. With `quick_detect` (a detector with one thresholding pass instead of several,
-    about three times cheaper) the boxes are searched with it first, in one mosaic, and only the boxes
-    whose tag it missed are searched again with `detect`, each on its own: every tag is found as
-    `detect` finds it. The band is searched with `detect` when `thorough`, else with `quick_detect`."""
-    found = [detect_in_box(detect if thorough or quick_detect is None else quick_detect, grey, band)]
+def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None, band_detect=None):
+    """(ids, corners) found in the band (with `band_detect`, by default `detect`) and in the boxes
+    [(tag id, box)] of `grey`, in image pixels, each ID once. With `quick_detect` (a detector with one
+    thresholding pass instead of several, several times cheaper) the boxes are searched with it first,
+    in one mosaic, and only the boxes whose tag it missed are searched again with `detect`, each on
+    its own: every tag is found as `detect` finds it."""
+    found = [detect_in_box(band_detect or detect, grey, band)]
     boxes = [box for _, box in tag_boxes]
     if quick_detect is not None and boxes:
         found.append(detect_in_mosaic(quick_detect, grey, boxes))

@@ -6,7 +6,7 @@ from tycho_common import aruco
 from tycho_common.images import GreyFrame
 from tycho_tracker.edges import corners_from_edges, read_boxes
 from tycho_tracker.positions import SUBPIXELS, positions_message
-from tycho_tracker.regions import RegionSearch, detect_in_regions
+from tycho_tracker.regions import ALL, FIRST, OTHERS, RegionSearch, detect_in_regions
 
 
 def _dictionary(name):
@@ -59,7 +59,16 @@ def detector_overrides(has_param, get_param):
 
 
 DEFAULTS = {param.name: param.default for param in TRACKER_PARAMS}
-QUICK_WINDOW = {'adaptiveThreshWinSizeMin': 5, 'adaptiveThreshWinSizeMax': 5}   # px, one thresholding pass
+
+
+def window_split(parameters):
+    """(overrides for a detector of the first thresholding window of the DetectorParameters
+    `parameters`, overrides for one of its other windows, or None when it has only one)."""
+    first, last, step = (parameters.adaptiveThreshWinSizeMin, parameters.adaptiveThreshWinSizeMax,
+                         max(1, parameters.adaptiveThreshWinSizeStep))
+    alone = {'adaptiveThreshWinSizeMin': first, 'adaptiveThreshWinSizeMax': first}
+    return alone, ({'adaptiveThreshWinSizeMin': first + step, 'adaptiveThreshWinSizeMax': last}
+                   if last >= first + step else None)
 
 
 class MarkerTracker(object):
@@ -73,10 +82,16 @@ class MarkerTracker(object):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
         self.regions = RegionSearch(search_bands) if search == 'regions' else None
-        # Around a tag seen in the last frame one thresholding window finds it (the others are
-        # searched again with the full detector where it did not).
-        self.quick = aruco.MarkerDetector(dictionary, dict(detector_overrides or {}, **QUICK_WINDOW)) \
-            if search == 'regions' else None
+        if self.regions is not None:
+            # The first thresholding window alone finds a tag seen in the last frame (the boxes where
+            # it did not are searched again with the full detector) and, in alternate cycles with
+            # the other windows, the tags that come into a band.
+            first, others = window_split(self.detector.parameters)
+            self.band_detectors = {ALL: self.detector.detect}
+            self.band_detectors[FIRST] = self.quick = aruco.MarkerDetector(
+                dictionary, dict(detector_overrides or {}, **first)).detect
+            self.band_detectors[OTHERS] = self.detector.detect if others is None else aruco.MarkerDetector(
+                dictionary, dict(detector_overrides or {}, **others)).detect
 
     @classmethod
     def from_config(cls, config):
@@ -94,9 +109,10 @@ class MarkerTracker(object):
         if self.regions is None:
             ids, corners = self.detector.detect(frame.convert([(0, 0, width, height)]))
         else:
-            band, thorough, boxes = self.regions.boxes(t, width, height)
+            band, windows, boxes = self.regions.boxes(t, width, height)
             grey = frame.convert([band] + [box for _, box in boxes])
-            ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick.detect, thorough)
+            ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick,
+                                             self.band_detectors[windows])
             self.regions.update(t, ids, corners)
         if self.edge_refinement:
             corners = corners_from_edges(frame.convert(read_boxes(corners)), corners)

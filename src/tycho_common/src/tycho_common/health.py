@@ -65,17 +65,29 @@ def camera_health(image_rate, processed_rate, latency, params):
     return OK, 'tracking'
 
 
+DIAGNOSTIC_PERIOD = 1.0   # s, diagnostic_updater's default ~diagnostic_period
+
+
 def start_diagnostics(rospy, hardware_id, task, fill, problems):
     """Publishes `task` on /diagnostics for `hardware_id` (e.g. camera_0), fill(stat) setting its level,
-    message and values (a diagnostic_updater.DiagnosticStatusWrapper); updated at ~diagnostic_period
-    (1 s) on the node's clock. `problems`: the node's ProblemLog (an exception in fill is one line)."""
+    message and values (a diagnostic_updater.DiagnosticStatusWrapper); updated every
+    ~diagnostic_period (1 s, read at start) on the node's clock, by a timer of that period (not one
+    polling the updater ten times a second: a few ms of CPU per second in every node). `problems`:
+    the node's ProblemLog (an exception in fill is one line)."""
+    import math
+
     import diagnostic_updater
 
     from tycho_common.logs import guarded
+    period = rospy.get_param('~diagnostic_period', DIAGNOSTIC_PERIOD)
+    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period < math.inf:
+        rospy.logwarn('%s: ~diagnostic_period %r is not a positive number of seconds; %g s instead', task,
+                      period, DIAGNOSTIC_PERIOD)
+        period = DIAGNOSTIC_PERIOD
     updater = diagnostic_updater.Updater()
     updater.setHardwareID(hardware_id)
     updater.add(task, guarded(problems, 'diagnostics')(fill))
-    rospy.Timer(rospy.Duration(0.1), guarded(problems, 'diagnostics')(lambda event: updater.update()))
+    rospy.Timer(rospy.Duration(period), guarded(problems, 'diagnostics')(lambda event: updater.force_update()))
     return updater
 
 

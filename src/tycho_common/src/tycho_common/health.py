@@ -5,6 +5,7 @@ The window is 1 s and the updater publishes once a second, so a camera that stop
 2 s, and OK again within 2 s of its return (on the node's clock: simulated time in simulations).
 """
 import collections
+import math
 
 from tycho_common.params import Param, positive
 
@@ -74,8 +75,6 @@ def start_diagnostics(rospy, hardware_id, task, fill, problems):
     ~diagnostic_period (1 s, read at start) on the node's clock, by a timer of that period (not one
     polling the updater ten times a second: a few ms of CPU per second in every node). `problems`:
     the node's ProblemLog (an exception in fill is one line)."""
-    import math
-
     import diagnostic_updater
 
     from tycho_common.logs import guarded

@@ -14,9 +14,9 @@ image's noise makes each window's pass cost about the same: this halves the band
 band still gets every window within two cycles). So a tag entering the view, or lost and
 reappearing elsewhere, is found within frames_to_find(bands) = 2 × `bands` frames, most of them
 (those the first window finds: 99 % on the simulated arena) within `bands`; a tag that keeps being
-seen is found in every frame, as by the full-frame search. The first frame of a stream (a new image size, or after a pause
-of more than `lost_after`) is searched whole: a single image sent on its own is searched as the full
-search would.
+seen is found in every frame, as by the full-frame search. The first frame of a stream (a new image
+size, or after a pause of more than `lost_after`) is searched whole: a single image sent on its own
+is searched as the full search would.
 
 The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
 (each with a replicated border, so that no edge appears where boxes meet) and searched in one detector

@@ -34,7 +34,8 @@ TRACKER_PARAMS = (
           'bands of the image per frame (a new tag is found within 2 × ~search_bands frames, most within '
           '~search_bands); full: the whole image every frame, as the original', one_of('regions', 'full')),
     Param('search_bands', 8, int, 'with ~search regions: bands the image is cut into, one searched per frame, '
-          'alternate cycles with a one-window detector and the full one', positive),
+          'in alternate cycles with the detector\'s first thresholding window alone and with its others',
+          positive),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '

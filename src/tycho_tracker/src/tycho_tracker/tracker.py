@@ -87,12 +87,13 @@ class MarkerTracker(object):
             # The first thresholding window alone finds a tag seen in the last frame (the boxes where
             # it did not are searched again with the full detector) and, in alternate cycles with
             # the other windows, the tags that come into a band.
+            def with_windows(windows):
+                return aruco.MarkerDetector(dictionary, dict(detector_overrides or {}, **windows)).detect
+
             first, others = window_split(self.detector.parameters)
-            self.band_detectors = {ALL: self.detector.detect}
-            self.band_detectors[FIRST] = self.quick = aruco.MarkerDetector(
-                dictionary, dict(detector_overrides or {}, **first)).detect
-            self.band_detectors[OTHERS] = self.detector.detect if others is None else aruco.MarkerDetector(
-                dictionary, dict(detector_overrides or {}, **others)).detect
+            self.quick = with_windows(first)
+            self.band_detectors = {ALL: self.detector.detect, FIRST: self.quick,
+                                   OTHERS: self.detector.detect if others is None else with_windows(others)}
 
     @classmethod
     def from_config(cls, config):

@@ -1,9 +1,12 @@
 """Hostile input for the fuzz tests: messages of every kind the nodes read, wrong in every way a faulty
-driver, a stale bag or a typo'd script gets them wrong — and a publisher that never answers."""
+driver, a stale bag or a typo'd script gets them wrong — a publisher that never answers, and one that
+sends whatever bytes it is given."""
 import math
 import socket
 import threading
+import time
 import xmlrpc.client
+from xmlrpc.server import SimpleXMLRPCServer
 
 import numpy as np
 
@@ -152,3 +155,50 @@ class SilentPublisher(object):
         self.server.close()
         for connection in self.accepted:
             connection.close()
+
+
+def tcpros_header(fields):
+    """A TCPROS connection header of {name: value}, its length prefix included."""
+    items = [('%s=%s' % kv).encode('utf-8') for kv in sorted(fields.items())]
+    body = b''.join(len(item).to_bytes(4, 'little') + item for item in items)
+    return len(body).to_bytes(4, 'little') + body
+
+
+class ScriptedPublisher(object):
+    """A publisher of `topic` speaking TCPROS by hand, registered with the master: answers
+    requestTopic, sends its connection header and then the given raw messages to its first subscriber
+    (each: bytes, sent with a length prefix, or (claimed length, bytes) for a prefix that lies; or a
+    function returning them, called when the subscriber connects), `interval` s apart."""
+
+    def __init__(self, master_uri, topic, type_name, md5sum, messages, caller_id='/scripted_publisher', interval=0.0):
+        self.messages, self.topic, self.caller_id, self.interval = messages, topic, caller_id, interval
+        self.data = socket.socket()
+        self.data.bind(('127.0.0.1', 0))
+        self.data.listen(4)
+        self.rpc = SimpleXMLRPCServer(('127.0.0.1', 0), logRequests=False, allow_none=True)
+        self.rpc.register_function(lambda caller, t, protocols: [1, 'ok', ['TCPROS', '127.0.0.1',
+                                                                             self.data.getsockname()[1]]],
+                                   'requestTopic')
+        self.uri = 'http://127.0.0.1:%d/' % self.rpc.server_address[1]
+        threading.Thread(target=self.rpc.serve_forever, daemon=True).start()
+        threading.Thread(target=self._serve, daemon=True).start()
+        self.header = tcpros_header({'callerid': caller_id, 'md5sum': md5sum, 'type': type_name, 'topic': topic})
+        self.master = xmlrpc.client.ServerProxy(master_uri)
+        self.master.registerPublisher(caller_id, topic, type_name, self.uri)
+
+    def _serve(self):
+        connection, _ = self.data.accept()
+        length = int.from_bytes(connection.recv(4), 'little')
+        while length > 0:
+            length -= len(connection.recv(length))
+        connection.sendall(self.header)
+        for message in self.messages() if callable(self.messages) else self.messages:
+            claimed, payload = message if isinstance(message, tuple) else (len(message), message)
+            connection.sendall(claimed.to_bytes(4, 'little') + payload)
+            time.sleep(self.interval)   # a publisher's pace, on wall time
+        self.connection = connection
+
+    def close(self):
+        self.master.unregisterPublisher(self.caller_id, self.topic, self.uri)
+        self.rpc.shutdown()
+        self.data.close()

@@ -62,22 +62,68 @@ def test_points_inside_a_convex_view_with_a_margin(turning):
     assert not convex_polygon([[0, 0], [2, 0], [1, 0.2], [2, 1], [0, 1]]) and not convex_polygon([[0, 0], [1, np.inf], [1, 0]])
 
 
-def test_a_topic_keeps_its_publisher_while_it_is_connected():
-    from std_msgs.msg import Bool
+def test_a_topic_keeps_its_publisher_while_it_is_registered_and_sends():
     from tycho_common.checks import SourceLock
-    lock = SourceLock()
-    connected = {'/camera_0/tracker', '/play_1234'}
-
-    def msg(publisher):
-        m = Bool()
-        m._connection_header = {'callerid': publisher}
-        return m
-    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is None
-    problem = lock.problem('positions', msg('/play_1234'), 'transformer: positions', lambda: connected)
+    registered = {'/camera_0/tracker/positions': {'/camera_0/tracker', '/play_1234'}}
+    clock, said = [100.0], []
+    lock = SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0])
+    topic = '/camera_0/tracker/positions'
+    assert lock.problem(topic, '/camera_0/tracker', 'x') is None
+    problem = lock.problem(topic, '/play_1234', 'transformer: positions')
     assert problem.kind == 'second publisher' and '/play_1234' in problem.text and '/camera_0/tracker' in problem.text
-    assert lock.problem('images', msg('/play_1234'), 'x', lambda: connected) is None   # another topic
-    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is None
-    connected.discard('/camera_0/tracker')                                              # the tracker is gone
-    assert lock.problem('positions', msg('/play_1234'), 'x', lambda: connected) is None
-    connected.add('/camera_0/tracker')                                                  # back: now the second
-    assert lock.problem('positions', msg('/camera_0/tracker'), 'x', lambda: connected) is not None
+    assert lock.problem('/camera_0/images', '/play_1234', 'x') is None                # another topic
+    clock[0] += 1.9
+    assert lock.problem(topic, '/camera_0/tracker', 'x') is None                      # sends: keeps it
+    clock[0] += 1.9
+    assert lock.problem(topic, '/play_1234', 'x') is not None and not said
+    registered[topic].discard('/camera_0/tracker')                                    # the tracker is gone
+    assert lock.problem(topic, '/play_1234', 'x') is None
+    assert said == ['x: now taking %s from /play_1234 (/camera_0/tracker is no longer registered)' % topic]
+    registered[topic].add('/camera_0/tracker')                                        # back: now the second
+    assert lock.problem(topic, '/camera_0/tracker', 'x') is not None
+
+
+def test_the_publisher_of_a_message_is_its_connection_headers_caller_id():
+    from std_msgs.msg import Bool
+    from tycho_common.checks import publisher_of
+    msg = Bool()
+    assert publisher_of(msg) == ''
+    msg._connection_header = {'callerid': '/camera_0/tracker', 'topic': '/x'}
+    assert publisher_of(msg) == '/camera_0/tracker'
+
+
+def test_a_silent_or_useless_source_loses_its_topic():
+    from tycho_common.checks import SourceLock
+    clock, said = [0.0], []
+    lock = SourceLock(lambda topic: None, idle_switch=2.0, say=said.append, clock=lambda: clock[0])
+    assert lock.problem('/images', '/idle', 'x') is None                              # sends once, then nothing
+    clock[0] += 1.0
+    assert lock.problem('/images', '/camera', 'x') is not None                        # master unknown: kept
+    clock[0] += 1.5
+    assert lock.problem('/images', '/camera', 'x') is None and 'nothing usable from /idle for 2 s' in said[-1]
+    for _ in range(3):                                                                # garbage does not count
+        clock[0] += 1.0
+        assert lock.problem('/images', '/camera', 'x', usable=False) is None
+    assert lock.problem('/images', '/good', 'x', usable=False) is not None            # nor takes the topic
+    assert lock.problem('/images', '/good', 'x') is None and said[-1].endswith('(nothing usable from /camera for 2 s)')
+    never = SourceLock(lambda topic: None, idle_switch=None, clock=lambda: clock[0])  # latched topics
+    assert never.problem('/view', '/transformer', 'x') is None
+    clock[0] += 1e6
+    assert never.problem('/view', '/other', 'x') is not None
+
+
+def test_registered_publishers_are_asked_at_most_once_a_second():
+    from tycho_common.master import RegisteredPublishers
+    clock, asked = [0.0], []
+
+    def lookup(uri, caller):
+        asked.append((uri, caller))
+        if len(asked) == 2:
+            raise OSError('master gone')
+        return {'/a': ['/n1']}
+    publishers = RegisteredPublishers('http://m:1/', '/me', clock=lambda: clock[0], lookup=lookup)
+    assert publishers.of('/a') == {'/n1'} and publishers.of('/b') == set()
+    clock[0] += 1.0
+    assert publishers.of('/a') is None                                                # unknown
+    clock[0] += 1.0
+    assert publishers.of('/a') == {'/n1'} and len(asked) == 3

@@ -1,5 +1,5 @@
-"""Images off the wire (tycho_common.image_wire): the parser against genpy's own serialisation, malformed
-messages, the buffer pool; the grey conversion of tycho_common.images against cv_bridge's; and the
+"""Images as the trackers receive them (tycho_common.image_message): the fields against genpy's own
+serialisation, malformed messages; the grey conversion of tycho_common.images against cv_bridge's; and the
 malloc setting of tycho_common.memory."""
 import io
 import subprocess
@@ -11,8 +11,9 @@ import pytest
 from cv_bridge import CvBridge
 from sensor_msgs.msg import Image
 
-from tycho_common.image_wire import BufferPool, MalformedImage, decode_header, encode_header, parse_image
-from tycho_common.images import GreyFrame, grey_frame_of
+from tycho_common.checks import StampCheck
+from tycho_common.image_message import ImageView
+from tycho_common.images import GreyFrame, grey_frame_of, input_problem
 
 
 def serialised(msg):
@@ -31,50 +32,34 @@ def image(encoding, height, width, channels, pad=0, seed=0):
     return msg
 
 
-def test_parsed_fields_are_the_messages_own_and_data_is_a_view_of_the_buffer():
+def test_image_view_holds_the_messages_fields_and_a_view_of_its_bytes():
     msg = image('bgr8', 7, 5, 3, pad=4)
-    buffer = serialised(msg)
-    parsed = parse_image(memoryview(buffer), {'callerid': '/driver'}, buffer)
-    assert parsed.header.seq == 41 and parsed.header.frame_id == 'camera_0 é'
-    assert (parsed.header.stamp.secs, parsed.header.stamp.nsecs) == (1797000000, 2 ** 32 - 1)
-    assert (parsed.height, parsed.width, parsed.encoding, parsed.is_bigendian, parsed.step) == (7, 5, 'bgr8', 0, 19)
-    assert bytes(parsed.data) == msg.data and parsed.connection_header['callerid'] == '/driver'
-    buffer[-1] ^= 0xFF                                         # no copy: the view sees the buffer
-    assert parsed.data[-1] == buffer[-1]
-    assert parsed.header.stamp.to_sec() == pytest.approx(1797000000 + 4.294967295)
+    received = bytearray(serialised(msg))
+    view = ImageView().deserialize(received)
+    assert view.problem is None and view.header.seq == 41 and view.header.frame_id == 'camera_0 é'
+    assert (view.header.stamp.secs, view.header.stamp.nsecs) == (1797000000, 2 ** 32 - 1)
+    assert (view.height, view.width, view.encoding, view.is_bigendian, view.step) == (7, 5, 'bgr8', 0, 19)
+    assert bytes(view.data) == msg.data
+    received[-1] ^= 0xFF                                       # no copy: the view sees the received bytes
+    assert view.data[-1] == received[-1]
+    assert view.header.stamp.to_sec() == pytest.approx(1797000000 + 4.294967295)
+    assert (ImageView._type, ImageView._md5sum, ImageView._full_text) == (Image._type, Image._md5sum, Image._full_text)
 
 
-def test_malformed_messages_are_refused_with_the_reason():
+def test_malformed_messages_arrive_with_the_reason_and_no_pixels():
     good = serialised(image('mono8', 4, 4, 1))
-    for broken, reason in ((good[:10], 'shorter'), (good[:-1], 'data length'), (good + b'x', 'data length')):
-        with pytest.raises(MalformedImage, match=reason):
-            parse_image(memoryview(broken))
     huge_string = bytearray(good)
     huge_string[12:16] = (2 ** 31).to_bytes(4, 'little')     # frame_id claims 2 GB
-    with pytest.raises(MalformedImage, match='string field'):
-        parse_image(memoryview(huge_string))
-
-
-def test_connection_headers_round_trip():
-    fields = {'callerid': '/camera_0/tracker', 'topic': '/camera_0/camera/image_rect_color', 'md5sum': Image._md5sum,
-              'type': Image._type, 'tcp_nodelay': '1'}
-    encoded = encode_header(fields)
-    assert int.from_bytes(encoded[:4], 'little') == len(encoded) - 4
-    assert decode_header(encoded[4:]) == fields
-
-
-def test_buffer_pool_hands_back_what_it_was_given():
-    pool = BufferPool()
-    first = pool.take(100)
-    pool.give(first)
-    assert pool.take(50) is first                              # large enough: reused
-    pool.give(first)
-    bigger = pool.take(1000)
-    assert bigger is not first and len(bigger) == 1000
+    for broken, reason in ((good[:10], 'shorter'), (good[:-1], 'data length'), (good + b'x', 'data length'),
+                           (huge_string, 'string field')):
+        view = ImageView().deserialize(broken)
+        assert reason in view.problem and len(view.data) == 0
+        problem = input_problem(view, StampCheck(0.1, 5.0), 1797000000.0, 'tracker')
+        assert problem.kind == 'image data' and problem.text.startswith('tracker: skipped a malformed image: ')
 
 
 def whole_grey(msg):
-    frame = grey_frame_of(parse_image(memoryview(serialised(msg))))
+    frame = grey_frame_of(ImageView().deserialize(serialised(msg)))
     return frame.convert([(0, 0, frame.shape[1], frame.shape[0])])
 
 

@@ -4,6 +4,7 @@ saying what is wrong and what to do). Positions arrays are checked next to their
 (tycho_tracker.positions), tag poses where the fusion reads them (tycho_fusion.intake).
 """
 import collections
+import time
 
 import numpy as np
 
@@ -102,30 +103,50 @@ def positive_semidefinite_3x3(covariances):
             & (det >= -tolerance * scale * scale))
 
 
+#: s without a usable message after which a publisher loses its topic to another one that sends
+IDLE_SWITCH = 2.0
+
+
+def publisher_of(msg):
+    """The caller id of the node that published a message rospy received (its connection header)."""
+    return (getattr(msg, '_connection_header', None) or {}).get('callerid', '')
+
+
 class SourceLock(object):
     """One publisher per input topic: a camera's images come from its driver, its positions from its
-    tracker, its tag poses from its transformer. Messages from a second publisher on the same topic
-    (a bag replayed onto the live system, a test script, a second node started by mistake) are refused
-    for as long as the first is connected; once it is gone the topic goes over to the next one (a
-    restarted node keeps its name, so it stays the same publisher)."""
+    tracker, its tag poses from its transformer. The first publisher heard keeps the topic; messages of
+    another (a bag replayed onto the live system, a test script, a second node started by mistake) are
+    refused while it does, with a Problem. The topic goes over to another publisher when its source is
+    no longer registered at the master (`registered(topic)`: the set of registered publishers, or None
+    when unknown), or, with `idle_switch`, has sent no usable message for that long: a publisher that
+    is connected but silent, or sends nothing usable, does not lock a working one out. A restarted
+    node keeps its name, so it stays the source. `say(text)` is told of each change of source."""
 
-    def __init__(self):
-        self.sources = {}     # key → the publisher (caller id) whose messages are taken
+    def __init__(self, registered, idle_switch=IDLE_SWITCH, say=None, clock=time.monotonic):
+        self.registered, self.idle_switch = registered, idle_switch
+        self.say, self.clock = say, clock
+        self.sources = {}     # topic → [caller id of its source, when it last sent a usable message]
 
-    def problem(self, key, msg, what, connected):
-        """None when `msg` (a received rospy message) comes from the publisher of topic `key`; else the
-        Problem of refusing it. connected(): the caller ids now connected to that topic's subscriber
-        (connected_publishers)."""
-        publisher = getattr(msg, '_connection_header', {}).get('callerid', '')
-        source = self.sources.get(key)
-        if source is None or source == publisher or source not in connected():
-            self.sources[key] = publisher
+    def problem(self, topic, publisher, what, usable=True):
+        """None when a message of `publisher` on `topic` is taken, else the Problem of refusing it;
+        `usable`: whether the message itself passed its checks (an unusable one is taken from the
+        source, for its own problem to be said, but does not count as the source sending)."""
+        now = self.clock()
+        source = self.sources.get(topic)
+        if source is None or source[0] == publisher:
+            if source is None:
+                source = self.sources[topic] = [publisher, -float('inf')]
+            if usable:
+                source[1] = now
+            return None
+        silent = self.idle_switch is not None and now - source[1] > self.idle_switch
+        registered = self.registered(topic) if usable else None
+        if usable and (silent or (registered is not None and source[0] not in registered)):
+            if self.say is not None:
+                self.say('%s: now taking %s from %s (%s)' % (what, topic, publisher, 'nothing usable from %s for %g s'
+                                                             % (source[0], self.idle_switch) if silent else
+                                                             '%s is no longer registered' % source[0]))
+            self.sources[topic] = [publisher, now]
             return None
         return Problem('second publisher', '%s: refused a message from %s: %s publishes this topic (a second '
-                       'publisher: a bag played onto the live system? a second node?)' % (what, publisher, source))
-
-
-def connected_publishers(subscriber):
-    """Caller ids of the publishers a rospy Subscriber is connected to (rospy keeps them on its
-    transports, from each connection's header)."""
-    return {getattr(connection, 'callerid_pub', None) for connection in subscriber.impl.connections}
+                       'publisher: a bag played onto the live system? a second node?)' % (what, publisher, source[0]))

@@ -75,9 +75,15 @@ def grey_frame_of(msg):
     return GreyFrame(pixels_of(msg, channels), None if code is None else getattr(cv2, code))
 
 
-def _problem(msg, stamps, now, what):
-    return image_problem(msg, what) or stamps.problem(msg.header.stamp.secs, msg.header.stamp.nsecs, now,
-                                                      what + ': image')
+def input_problem(msg, stamps, now, what):
+    """Problem of an image message (sensor_msgs/Image or tycho_common.image_message.ImageView) whose
+    fields (tycho_common.checks.image_problem) or stamp (a StampCheck, against `now`) are not usable;
+    `what` names the receiver in the text."""
+    malformed = getattr(msg, 'problem', None)
+    if malformed:
+        return Problem('image data', '%s: skipped a malformed image: %s' % (what, malformed))
+    return (image_problem(msg, what)
+            or stamps.problem(msg.header.stamp.secs, msg.header.stamp.nsecs, now, what + ': image'))
 
 
 def _conversion_problem(msg, encoding, what, error):
@@ -88,10 +94,9 @@ def _conversion_problem(msg, encoding, what, error):
 
 def image_array(msg, encoding, bridge, stamps, now, what):
     """(numpy image in `encoding` (e.g. 'bgr8'), None) of the sensor_msgs/Image `msg` (or a
-    tycho_common.image_wire.WireImage), or (None, Problem) when its fields, its stamp (a StampCheck,
-    against `now`) or its conversion (cv_bridge `bridge`) fail. `what` names the receiver in the
-    problem's text."""
-    problem = _problem(msg, stamps, now, what)
+    ImageView), or (None, Problem) when its input_problem or its conversion (cv_bridge `bridge`)
+    fails."""
+    problem = input_problem(msg, stamps, now, what)
     if problem:
         return None, problem
     try:
@@ -100,13 +105,10 @@ def image_array(msg, encoding, bridge, stamps, now, what):
         return None, _conversion_problem(msg, encoding, what, error)
 
 
-def grey_frame(msg, bridge, stamps, now, what):
-    """(GreyFrame, None) of the image message `msg`, as image_array checks it: 8-bit grey and colour
+def grey_frame(msg, bridge, what):
+    """(GreyFrame, None) of an image message that passed input_problem: 8-bit grey and colour
     encodings read from the message's bytes, the others (bayer_*) converted whole by cv_bridge; or
     (None, Problem)."""
-    problem = _problem(msg, stamps, now, what)
-    if problem:
-        return None, problem
     try:
         frame = grey_frame_of(msg)
         return (frame if frame is not None else GreyFrame(bridge.imgmsg_to_cv2(msg, 'mono8'))), None

@@ -70,9 +70,9 @@ class WorkerLoad(object):
             return taken
 
 
-def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0, done=None):
-    """Starts a daemon thread calling handle(item) with the newest item until is_shutdown(), then
-    done(item) if given (whatever handle did); returns the thread's WorkerLoad.
+def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0):
+    """Starts a daemon thread calling handle(item) with the newest item until is_shutdown(); returns
+    the thread's WorkerLoad.
 
     No input can end the thread: an exception from `handle` is one rate-limited line of `problems`
     (a tycho_common.logs.ProblemLog) naming `what`, and the next item is handled as usual. After each
@@ -89,8 +89,6 @@ def serve_latest(slot, handle, is_shutdown, problems, what, max_cpu_share=1.0, d
                 continue
             started = time.thread_time()
             handle(item)
-            if done is not None:
-                done(item)
             busy = time.thread_time() - started
             load.add(busy)
             time.sleep(cpu_share_pause(busy, max_cpu_share))

@@ -1,0 +1,200 @@
+"""The tracker's images as rospy receives them (tycho_common.image_message.ImageView): every image of a
+rospy and of a C++ publisher (image_transport's republish) tracked, the connection visible to ROS's
+tools; one publisher at a time (a second one refused while the first is registered and sends; one that
+is connected but silent, or never answers, locks nobody out); malformed messages skipped with a line
+and tracking going on."""
+import io
+import os
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from hostile import ScriptedPublisher, SilentPublisher
+from ros_helpers import EXAMPLE_CALIBRATION, image_message, log_lines, wait_for_subscribers
+from tycho_common import aruco
+from tycho_common.checks import IDLE_SWITCH
+from tycho_common.master import outbound_connections
+from tycho_common.probe import TopicRecorder
+
+pytestmark = pytest.mark.integration
+HERE = os.path.dirname(os.path.abspath(__file__))
+IMAGES = '/camera_0/camera/image_rect_color'
+POSITIONS = '/camera_0/tracker/positions_stamped'
+
+
+def tag_image(ros, tag):
+    """A mono8 image of one marker, stamped now."""
+    grey = np.full((120, 160), 255, np.uint8)
+    grey[20:100, 40:120] = aruco.marker_image(aruco.get_dictionary('DICT_4X4_50'), tag, 80)
+    return image_message(ros, 'mono8', grey)
+
+
+def tags_of(msg):
+    return msg.data[2::9]
+
+
+def start_tracker(ros, launch, tmp_path):
+    from std_msgs.msg import UInt32MultiArray
+    (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
+    process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
+    recorder = TopicRecorder(ros, {POSITIONS: UInt32MultiArray})
+    recorder.wait_connected(60)
+    return process, recorder
+
+
+def wait_for_log(process, text, timeout):
+    """Until a line of the launch's log holds `text`."""
+    deadline = time.time() + timeout
+    while not any(text in line for line in log_lines(process.log_path)):
+        assert time.time() < deadline, 'no log line with %r within %g s' % (text, timeout)
+        time.sleep(0.1)
+
+
+def wait_for_connection(publisher, topic, subscriber, timeout):
+    """Until `publisher`'s bus information lists its connection to `subscriber` on `topic`."""
+    import rosgraph
+    deadline = time.time() + timeout
+    while (topic, subscriber) not in outbound_connections(rosgraph.get_master_uri(), '/tycho_tests', publisher):
+        assert time.time() < deadline, '%s did not connect to %s on %s' % (subscriber, publisher, topic)
+        time.sleep(0.1)
+
+
+def send_paced(ros, publisher, tag, count):
+    """Publishes `count` images of `tag` at a camera's rate; their stamps."""
+    sent = []
+    for _ in range(count):
+        msg = tag_image(ros, tag)
+        sent.append((msg.header.stamp.secs, msg.header.stamp.nsecs))
+        publisher.publish(msg)
+        ros.rostime.wallsleep(0.1)                 # paces the images at a camera's rate (wall time)
+    return sent
+
+
+def test_every_image_of_a_rospy_and_a_cpp_publisher_is_tracked(ros, launch, tmp_path, roscore):
+    from sensor_msgs.msg import Image
+    process, recorder = start_tracker(ros, launch, tmp_path)
+    images = ros.Publisher(IMAGES, Image, queue_size=50)
+    wait_for_subscribers(images, 60)
+    sent = send_paced(ros, images, 23, 30)
+    recorder.wait_until(lambda m: len(m[POSITIONS]) >= 30, 30, 'positions of 30 images')
+    got = recorder.get(POSITIONS)
+    assert [tuple(p.data[:2]) for p in got] == sent and all(list(tags_of(p)) == [23] for p in got)
+    info = subprocess.check_output(['rosnode', 'info', '/camera_0/tracker'], env=roscore, universal_newlines=True)
+    assert IMAGES in info and ros.get_name() in info     # the connection is listed, with its peer
+    images.unregister()
+
+    # A C++ publisher: image_transport's republish relays the test's images to the tracker.
+    relay = subprocess.Popen(['rosrun', 'image_transport', 'republish', 'raw', 'in:=/relay_in', 'raw',
+                              'out:=' + IMAGES, '__name:=relay'], env=roscore, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        source = ros.Publisher('/relay_in', Image, queue_size=50)
+        wait_for_subscribers(source, 60)
+        wait_for_connection('/relay', IMAGES, '/camera_0/tracker', 60)
+        recorder.clear()
+        stamps = send_paced(ros, source, 7, 30)
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 30, 30, 'positions of 30 relayed images')
+        got = recorder.get(POSITIONS)
+        assert [tuple(p.data[:2]) for p in got] == stamps and all(list(tags_of(p)) == [7] for p in got)
+        source.unregister()
+    finally:
+        relay.terminate()
+        relay.wait()
+    assert process.poll() is None
+
+
+class Camera(object):
+    """Publishes images of `tag` at a camera's rate from a thread, until stopped; `sent` their stamps."""
+
+    def __init__(self, ros, publisher, tag):
+        self.sent, self._stop = set(), threading.Event()
+        self.thread = threading.Thread(target=self._run, args=(ros, publisher, tag), daemon=True)
+        self.thread.start()
+
+    def _run(self, ros, publisher, tag):
+        while not self._stop.is_set():
+            msg = tag_image(ros, tag)
+            self.sent.add((msg.header.stamp.secs, msg.header.stamp.nsecs))   # before the tracker can answer
+            publisher.publish(msg)
+            ros.rostime.wallsleep(0.1)                 # paces the images at a camera's rate (wall time)
+
+    def stop(self):
+        self._stop.set()
+        self.thread.join()
+
+
+def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, roscore):
+    import rosgraph
+    from sensor_msgs.msg import Image
+    process, recorder = start_tracker(ros, launch, tmp_path)
+    silent = SilentPublisher(rosgraph.get_master_uri(), [IMAGES], Image._type)    # never answers XML-RPC
+    idle = subprocess.Popen(['rostopic', 'pub', '__name:=idle_camera', IMAGES, 'sensor_msgs/Image',
+                             '{header: {stamp: now}, height: 1, width: 1, encoding: mono8, step: 1, data: [7]}'],
+                            env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    other = camera = None
+    try:
+        # The idle publisher's one image makes it the source; silent ever since, it locks nobody out.
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 1, 60, 'the idle publisher\'s image')
+        images = ros.Publisher(IMAGES, Image, queue_size=5)
+        wait_for_subscribers(images, 60)
+        camera = Camera(ros, images, 23)
+        recorder.wait_until(lambda m: any(tuple(p.data[:2]) in camera.sent for p in m[POSITIONS]), 30,
+                            'the camera\'s images tracked')
+        wait_for_log(process, 'now taking %s from %s' % (IMAGES, ros.get_name()), 10)
+
+        # A second publisher that sends all the time is refused while this one is registered and sends.
+        other = subprocess.Popen(['rostopic', 'pub', '-s', '-r', '20', '__name:=second_camera', IMAGES, 'sensor_msgs/Image',
+                                  '{header: {stamp: now}, height: 1, width: 1, encoding: mono8, step: 1, data: [9]}'],
+                                 env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        wait_for_log(process, 'refused a message from /second_camera', 60)
+        recorder.clear()
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 30, 30, 'positions of 30 images')
+        got = recorder.get(POSITIONS)
+        assert all(tuple(p.data[:2]) in camera.sent for p in got) and all(list(tags_of(p)) == [23] for p in got)
+
+        # Once this publisher is gone, the second one's images are tracked.
+        camera.stop()
+        images.unregister()
+        recorder.clear()
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 5, 10 + 3 * IDLE_SWITCH, 'the second publisher\'s images')
+        assert all(list(tags_of(p)) == [] for p in recorder.get(POSITIONS)[1:])
+        wait_for_log(process, 'now taking %s from /second_camera' % IMAGES, 10)
+    finally:
+        if camera is not None:
+            camera.stop()
+        silent.close()
+        for publisher in (idle, other):
+            if publisher is not None:
+                publisher.terminate()
+                publisher.wait()
+    assert process.poll() is None
+    assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]
+
+
+def serialised(msg):
+    stream = io.BytesIO()
+    msg.serialize(stream)
+    return stream.getvalue()
+
+
+def test_malformed_images_are_skipped_and_tracking_goes_on(ros, launch, tmp_path):
+    import rosgraph
+    from sensor_msgs.msg import Image
+    process, recorder = start_tracker(ros, launch, tmp_path)
+
+    def messages():   # stamped when the tracker connects
+        good = serialised(tag_image(ros, 3))
+        return [good, good[:10], good[:-5], bytes(len(good)), serialised(tag_image(ros, 4))]
+    publisher = ScriptedPublisher(rosgraph.get_master_uri(), IMAGES, Image._type, Image._md5sum, messages,
+                                  interval=0.2)
+    try:
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 2, 60, 'positions of the two good images')
+        got = recorder.get(POSITIONS)
+        assert [list(tags_of(p)) for p in got] == [[3], [4]]
+        wait_for_log(process, 'skipped a malformed image', 10)
+    finally:
+        publisher.close()
+    assert process.poll() is None

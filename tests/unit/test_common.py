@@ -105,3 +105,28 @@ def test_cpu_share_pause():
     from tycho_common.latest import cpu_share_pause
     assert cpu_share_pause(0.35, 0.8) == pytest.approx(0.0875)   # 0.35 s of work in 0.4375 s: 80 %
     assert cpu_share_pause(0.35, 1.0) == 0.0
+
+
+def test_serialized_messages_are_written_as_given_with_rospys_sequence_number():
+    import io
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
+    from tycho_common.serialized import serialized_class
+
+    def bytes_of(msg):
+        stream = io.BytesIO()
+        msg.serialize(stream)
+        return stream.getvalue()
+    odometry = Odometry(child_frame_id='base_link_4')
+    odometry.header.seq, odometry.header.frame_id = 77, 'odom'
+    odometry.pose.pose.position.x = 1.5
+    given = bytearray(bytes_of(odometry))
+    given[:4] = bytes(4)                                          # the seq written as anything
+    prebuilt = serialized_class(Odometry)(bytes(given))
+    prebuilt.header.seq = 77                                      # as rospy's publisher sets it
+    assert bytes_of(prebuilt) == bytes_of(odometry)
+    tf = TFMessage()
+    as_parts = serialized_class(TFMessage)([bytes_of(tf)[:2], bytes_of(tf)[2:]])
+    assert as_parts.header is None and bytes_of(as_parts) == bytes_of(tf)
+    cls = serialized_class(Odometry)
+    assert (cls._type, cls._md5sum, cls._full_text) == (Odometry._type, Odometry._md5sum, Odometry._full_text)

@@ -304,7 +304,7 @@ def test_output_bytes_decode_as_genpy_messages():
     from nav_msgs.msg import Odometry
     from tf2_msgs.msg import TFMessage
     from tycho_fusion.output import odometry_bodies, split_stamps
-    from tycho_fusion.wire import odometry_bytes_batch, transforms_bytes
+    from tycho_fusion.serialise import odometry_bytes_batch, transforms_bytes
     assert split_stamps([12.000000345, 1797000000.9999999999]) == [(12, 345), (1797000001, 0)]
     ((secs, nsecs),) = split_stamps([1797000000 + 123456789e-9])   # as close as a float of epoch seconds allows
     assert secs == 1797000000 and abs(nsecs - 123456789) < 250

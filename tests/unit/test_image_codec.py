@@ -127,12 +127,16 @@ def test_freed_frames_are_reused_instead_of_faulted_in_again():
     assert faults['default'] > 50 * 400 and faults['kept'] < faults['default'] / 10
 
 
-def test_the_simulators_image_bytes_are_genpys_serialisation():
+def test_the_simulators_images_serialise_as_genpys():
     import genpy
-    from tycho_sim.messages import image_bytes
+    from tycho_sim.messages import SerializedImage, image_parts
     frame = np.random.default_rng(3).integers(0, 256, (7, 5, 3), dtype=np.uint8)
     stamp = genpy.Time(1797000000, 123456789)
     msg = Image(height=7, width=5, encoding='bgr8', step=15, data=frame.tobytes())
     msg.header.seq, msg.header.stamp, msg.header.frame_id = 12, stamp, 'camera_2'
-    data = image_bytes(frame, stamp, 'camera_2', seq=12)
-    assert data[4:] == bytes(serialised(msg)) and int.from_bytes(data[:4], 'little') == len(data) - 4
+    prebuilt = SerializedImage(image_parts(frame, stamp, 'camera_2'))
+    prebuilt.header.seq = 12                                     # as rospy sets it before serialising
+    stream = io.BytesIO()
+    prebuilt.serialize(stream)
+    assert stream.getvalue() == bytes(serialised(msg))
+    assert (SerializedImage._type, SerializedImage._md5sum, SerializedImage._has_header) == (Image._type, Image._md5sum, True)

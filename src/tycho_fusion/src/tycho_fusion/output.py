@@ -1,14 +1,13 @@
 """The fused estimates as robot_localization publishes them: nav_msgs/Odometry with pose and twist
 covariances (6 × 6, x y z roll pitch yaw), z, roll and pitch held at 0 with two_d_mode's variance, and
 the matching TF."""
-import warnings
-
 import numpy as np
 from nav_msgs.msg import Odometry
 from tf2_msgs.msg import TFMessage
 
 from tycho_fusion.filter import N, POSE, VELOCITY, X, Y, YAW
-from tycho_fusion.wire import odometry_bytes_batch, subscriber_count, transforms_bytes, write_to_subscribers
+from tycho_fusion.serialise import odometry_bytes_batch, transforms_bytes
+from tycho_fusion.wire import DirectPublisher
 
 TWO_D_VARIANCE = 1e-6
 _SIX = (0, 1, 5)          # where x, y, yaw (and vx, vy, vyaw) sit in a 6 × 6 covariance
@@ -59,33 +58,33 @@ def split_stamps(stamps):
 
 class FusedPublisher(object):
     """Publishes a tick's Estimates: /epuck_<j>/odometry/filtered for each tag that has a subscriber,
-    and one /tf message with all of them, through the fast path (tycho_fusion.wire)."""
+    and one /tf message with all of them, serialised all at once (tycho_fusion.serialise) and sent
+    without blocking (tycho_fusion.wire)."""
 
     def __init__(self, rospy, config, tags):
         self.config = config
-        with warnings.catch_warnings():
-            # queue_size None: the messages are written by this node itself, synchronously, without
-            # blocking (rospy warns that None is synchronous).
-            warnings.simplefilter('ignore', SyntaxWarning)
-            self.odometry = {j: rospy.Publisher('/epuck_%d/odometry/filtered' % j, Odometry, queue_size=None)
-                             for j in tags}
-            self.tf = rospy.Publisher('/tf', TFMessage, queue_size=None) if config.publish_tf else None
-        self.missed = 0     # messages a subscriber could not take (its socket full)
+        self.odometry = {j: DirectPublisher(rospy, '/epuck_%d/odometry/filtered' % j, Odometry) for j in tags}
+        self.tf = DirectPublisher(rospy, '/tf', TFMessage) if config.publish_tf else None
+
+    @property
+    def missed(self):
+        """Messages a subscriber could not take (its socket full), all topics."""
+        return sum(p.missed for p in self.odometry.values()) + (self.tf.missed if self.tf is not None else 0)
 
     def publish(self, estimates):
         if not estimates:
             return
         stamps = split_stamps([e.stamp for e in estimates])
         children = ['%s_%d' % (self.config.base_link_prefix, e.tag_id) for e in estimates]
-        wanted = [k for k, e in enumerate(estimates) if subscriber_count(self.odometry[e.tag_id])]
+        wanted = [k for k, e in enumerate(estimates) if self.odometry[e.tag_id].get_num_connections()]
         if wanted:
             bodies = odometry_bodies([estimates[k].state for k in wanted],
                                      np.array([estimates[k].covariance for k in wanted]))
             messages = odometry_bytes_batch([stamps[k] + (self.config.world_frame, children[k]) for k in wanted],
                                             bodies)
             for k, data in zip(wanted, messages):
-                self.missed += write_to_subscribers(self.odometry[estimates[k].tag_id], data)
-        if self.tf is not None and subscriber_count(self.tf):
-            self.missed += write_to_subscribers(self.tf, transforms_bytes(
+                self.odometry[estimates[k].tag_id].publish(data)
+        if self.tf is not None and self.tf.get_num_connections():
+            self.tf.publish(transforms_bytes(
                 [stamp + (self.config.world_frame, child, e.state[X], e.state[Y], e.state[YAW])
                  for stamp, child, e in zip(stamps, children, estimates)]))

@@ -1,117 +1,86 @@
-"""The fusion's one fast path: its outputs serialised with numpy and written straight to the
-subscribers' sockets.
+"""The fusion's one path below rospy's public API: its outputs written straight to the subscribers'
+sockets, without blocking.
 
-At 50 tags the fusion publishes 1500 nav_msgs/Odometry a second. Through rospy's public API (genpy
-serialisation and its publish machinery, synchronously) that alone cost more than the 10 % of one
-core the whole fusion may use (tests/benchmarks/fusion_cost.py: 15.9 % in all, against 12.9 % with
-this path on the same machine). Here the bytes of all of a tick's messages are built at once, and
-written to each subscriber's socket without blocking: a subscriber that stops reading loses the
-messages its full socket cannot take (and is disconnected when one could only be written in part),
-instead of stopping the tick for every tag.
+At 50 tags the fusion publishes 1 500 nav_msgs/Odometry a second. Published through rospy.Publisher
+(bytes serialised beforehand, tycho_common.serialized), the fusion costs twice as much: 29–30 % of one
+core instead of 14.5 % with a queue per subscriber (each message handed to that subscriber's writer
+thread), or 17.8 % writing synchronously, where one subscriber that stops reading stops every output
+(tests/benchmarks/fusion_cost.py, same machine, same day). Here each message is sent to each
+subscriber's socket without blocking. A subscriber that stops reading misses the messages its full
+socket cannot take; when its socket took only part of a message, the rest is sent before anything
+else once it reads again, so its stream stays whole and it is never disconnected (rospy subscribers
+do not connect again by themselves).
 
-The layouts below are checked at import against genpy's own serialisation of the same messages, so a
-changed message definition fails loudly here rather than sending garbage.
+Everything else is rospy's: the topic's registration, its connections (rospy accepts and keeps them;
+this module only writes to them), and `get_num_connections`. Messages with a header get the
+publisher's sequence number, as rospy gives them.
 """
-import io
-import math
 import socket
 import struct
+import warnings
 
-import numpy as np
-from nav_msgs.msg import Odometry
-from tf2_msgs.msg import TFMessage
-
-_HEADER = struct.Struct('<3I')
 _LENGTH = struct.Struct('<I')
-_TRANSFORM_BODY = struct.Struct('<7d')
-ODOMETRY_DOUBLES = 85    # after the frame names: pose, pose covariance, twist, twist covariance
-_PACKED = {}
+_SEQ = struct.Struct('<I')
 
 
-def _pack_string(text):
-    """A serialised string; the few frame names there are are packed once."""
-    packed = _PACKED.get(text)
-    if packed is None:
-        data = text.encode('utf-8')
-        packed = _PACKED[text] = _LENGTH.pack(len(data)) + data
-    return packed
+class DirectPublisher(object):
+    """A rospy Publisher of `message_class` on `topic` whose messages are given serialised (the bytes of
+    a message, without the length prefix) and sent to every subscriber without blocking."""
+
+    def __init__(self, rospy, topic, message_class):
+        with warnings.catch_warnings():
+            # queue_size None: rospy warns that publishing is then synchronous; it is not used to publish.
+            warnings.simplefilter('ignore', SyntaxWarning)
+            self.publisher = rospy.Publisher(topic, message_class, queue_size=None)
+        self.has_header = message_class._has_header
+        self.seq = 0
+        self.missed = 0     # messages a subscriber could not take (its socket full)
+        self.cut = 0        # messages a subscriber's socket took only part of at first
+        self._pending = {}  # connection → the unsent rest of the message its socket took part of
+
+    def get_num_connections(self):
+        return self.publisher.get_num_connections()
+
+    def publish(self, message_bytes):
+        """Sends one serialised message to every subscriber that can take it now."""
+        frame = bytearray(_LENGTH.pack(len(message_bytes)) + message_bytes)
+        if self.has_header:
+            self.seq = (self.seq + 1) & 0xFFFFFFFF
+            _SEQ.pack_into(frame, 4, self.seq)
+        connections = list(self.publisher.impl.connections)
+        self._pending = {c: rest for c, rest in self._pending.items() if c in connections}
+        for connection in connections:
+            sock = getattr(connection, 'socket', None)
+            try:
+                if sock is None or not self._flush(connection, sock):
+                    self.missed += 1
+                    continue
+                sent = _send(sock, frame)
+            except OSError:     # the subscriber is gone: rospy drops the connection
+                self._pending.pop(connection, None)
+                connection.close()
+                continue
+            if sent == 0:
+                self.missed += 1
+            elif sent < len(frame):
+                self.cut += 1
+                self._pending[connection] = memoryview(frame)[sent:]
+
+    def _flush(self, connection, sock):
+        """Sends what is left of a message cut short on this connection; whether all of it went."""
+        rest = self._pending.pop(connection, None)
+        if rest is None:
+            return True
+        sent = _send(sock, rest)
+        if sent < len(rest):
+            self._pending[connection] = rest[sent:]
+            return False
+        return True
 
 
-def odometry_bytes_batch(headers, bodies):
-    """Serialised Odometry messages of [(secs, nsecs, frame_id, child_frame_id)] and their
-    (k, ODOMETRY_DOUBLES) bodies (tycho_fusion.output.odometry_bodies)."""
-    rows = np.ascontiguousarray(bodies, '<f8').tobytes()
-    size = ODOMETRY_DOUBLES * 8
-    return [b''.join((_HEADER.pack(0, secs, nsecs), _pack_string(frame_id), _pack_string(child),
-                      rows[k * size:(k + 1) * size]))
-            for k, (secs, nsecs, frame_id, child) in enumerate(headers)]
-
-
-def transforms_bytes(transforms):
-    """Serialised tf2_msgs/TFMessage of [(secs, nsecs, frame_id, child_frame_id, x, y, yaw)]."""
-    parts = [_LENGTH.pack(len(transforms))]
-    for secs, nsecs, frame_id, child, x, y, yaw in transforms:
-        parts += [_HEADER.pack(0, secs, nsecs), _pack_string(frame_id), _pack_string(child),
-                  _TRANSFORM_BODY.pack(x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))]
-    return b''.join(parts)
-
-
-def _genpy_bytes(message):
-    buffer = io.BytesIO()
-    message.serialize(buffer)
-    return buffer.getvalue()
-
-
-def _check_layouts():
-    """The layouts above give genpy's bytes for messages with every field distinct."""
-    values = np.arange(1, ODOMETRY_DOUBLES + 1) * 0.5
-    reference = Odometry()
-    reference.header.stamp.secs, reference.header.stamp.nsecs = 12, 345
-    reference.header.frame_id, reference.child_frame_id = 'odom', 'base_link_7'
-    pose, twist = reference.pose.pose, reference.twist.twist
-    (pose.position.x, pose.position.y, pose.position.z, pose.orientation.x, pose.orientation.y,
-     pose.orientation.z, pose.orientation.w) = values[:7]
-    reference.pose.covariance = list(values[7:43])
-    (twist.linear.x, twist.linear.y, twist.linear.z, twist.angular.x, twist.angular.y,
-     twist.angular.z) = values[43:49]
-    reference.twist.covariance = list(values[49:85])
-    if odometry_bytes_batch([(12, 345, 'odom', 'base_link_7')], values[None])[0] != _genpy_bytes(reference):
-        raise ImportError('tycho_fusion.wire: nav_msgs/Odometry (md5 %s) is not laid out as this module writes '
-                          'it' % Odometry._md5sum)
-    tf = TFMessage().deserialize(transforms_bytes([(3, 4, 'odom', 'base_link_1', 0.5, -0.25, 1.0)]))
-    ok = (len(tf.transforms) == 1 and tf.transforms[0].child_frame_id == 'base_link_1'
-          and tf.transforms[0].header.stamp.nsecs == 4
-          and (tf.transforms[0].transform.translation.y, tf.transforms[0].transform.rotation.z) == (-0.25, math.sin(0.5)))
-    if not ok or _genpy_bytes(tf) != transforms_bytes([(3, 4, 'odom', 'base_link_1', 0.5, -0.25, 1.0)]):
-        raise ImportError('tycho_fusion.wire: tf2_msgs/TFMessage (md5 %s) is not laid out as this module writes '
-                          'it' % TFMessage._md5sum)
-
-
-_check_layouts()
-
-
-def subscriber_count(publisher):
-    """Connections of a rospy Publisher (created with queue_size=None: raw TCPROS transports)."""
-    return len(publisher.impl.connections)
-
-
-def write_to_subscribers(publisher, message_bytes):
-    """Sends one serialised message to every subscriber of `publisher`, without blocking. Returns how
-    many subscribers did not get it (their socket full; one that took part of it is closed, since its
-    stream cannot go on mid-message — rospy subscribers reconnect)."""
-    frame = _LENGTH.pack(len(message_bytes)) + message_bytes
-    missed = 0
-    for connection in list(publisher.impl.connections):
-        sock = getattr(connection, 'socket', None)
-        try:
-            sent = sock.send(frame, socket.MSG_DONTWAIT) if sock is not None else 0
-        except (BlockingIOError, InterruptedError):
-            sent = 0
-        except OSError:
-            sent = -1
-        if sent == len(frame):
-            continue
-        missed += 1
-        if sent != 0:
-            connection.close()
-    return missed
+def _send(sock, data):
+    """Bytes of `data` the socket took without blocking."""
+    try:
+        return sock.send(data, socket.MSG_DONTWAIT)
+    except (BlockingIOError, InterruptedError):
+        return 0

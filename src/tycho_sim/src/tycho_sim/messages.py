@@ -3,35 +3,28 @@ import math
 import struct
 
 import numpy as np
-from sensor_msgs.msg import CameraInfo
+from sensor_msgs.msg import CameraInfo, Image
+
 
 from tycho_common.odometry import planar_odometry
+from tycho_common.serialized import serialized_class
 
 _UINT, _UINT2, _UINT3, _FLAG_UINT = struct.Struct('<I'), struct.Struct('<2I'), struct.Struct('<3I'), struct.Struct('<BI')
+SerializedImage = serialized_class(Image)
 
 
-def image_bytes(frame, stamp, frame_id, seq=0):
-    """A uint8 H × W × 3 array as one serialised sensor_msgs/Image (bgr8), its 4-byte length prefix
-    included: what rospy writes to a subscriber, built with one copy of the pixels (genpy's
-    serialisation makes three of a 6 MB frame; the arena sends 45 a second)."""
+def image_parts(frame, stamp, frame_id):
+    """A uint8 H × W × 3 array as a serialised sensor_msgs/Image (bgr8), in two parts: the fields, then
+    a view of the pixels (published with tycho_common.serialized, the pixels are copied once, into
+    rospy's buffer; genpy's serialisation copies a 6 MB frame three times, and the arena sends 45 a
+    second)."""
     height, width = frame.shape[:2]
     name, encoding = frame_id.encode('utf-8'), b'bgr8'
     pixels = memoryview(np.ascontiguousarray(frame, np.uint8)).cast('B')
-    head = b''.join([_UINT3.pack(seq, stamp.secs, stamp.nsecs), _UINT.pack(len(name)), name,
+    head = b''.join([_UINT3.pack(0, stamp.secs, stamp.nsecs), _UINT.pack(len(name)), name,
                      _UINT2.pack(height, width), _UINT.pack(len(encoding)), encoding, _FLAG_UINT.pack(0, width * 3),
                      _UINT.pack(len(pixels))])
-    return b''.join([_UINT.pack(len(head) + len(pixels)), head, pixels])
-
-
-def publish_bytes(publisher, data):
-    """Hands one serialised message (image_bytes) to every connection of a rospy Publisher, as
-    Publisher.publish does once it has serialised (a queued connection writes it from its own
-    thread); a connection that fails is closed, which takes it off the topic."""
-    for connection in list(publisher.impl.connections):
-        try:
-            connection.write_data(data)
-        except Exception:   # rospy's transports raise several types on a lost subscriber
-            connection.close()
+    return [head, pixels]
 
 
 def camera_info_message(info, stamp, frame_id):

@@ -52,8 +52,30 @@ def fuzz_positions_data(rng, now, width=1620, height=1220):
     return [secs, nsecs] + [int(v) for v in body]
 
 
+def fuzz_corners(rng, now):
+    """A tycho_msgs/MarkerCorners: the markers of fuzz_positions_data as floats, then corners not
+    finite or huge, a count of corners that does not match the IDs, an image size of 0 or too large."""
+    from tycho_msgs.msg import MarkerCorners
+    data = fuzz_positions_data(rng, now)
+    body = np.asarray(data[2:][:len(data[2:]) // 9 * 9], np.float64).reshape(-1, 9)
+    msg = MarkerCorners(width=1620, height=1220, ids=[int(v) for v in body[:, 0]])
+    msg.header.stamp.secs, msg.header.stamp.nsecs = data[0], data[1]
+    corners = body[:, 1:] + rng.uniform(-0.5, 0.5, body[:, 1:].shape)
+    kind = int(rng.integers(0, 5))
+    if kind == 1 and len(corners):
+        corners[rng.integers(0, len(corners)), rng.integers(0, 8)] = [np.nan, np.inf, -np.inf, 1e300, -1e300][
+            int(rng.integers(0, 5))]
+    msg.corners = corners.reshape(-1).tolist()
+    if kind == 2:
+        msg.corners = msg.corners[:-int(rng.integers(1, 9))] if msg.corners else [1.0]
+    if kind == 3:
+        msg.width, msg.height = [(0, 1220), (1620, 0), (UINT32_MAX, UINT32_MAX), (1, 1)][int(rng.integers(0, 4))]
+    return msg
+
+
 def fuzz_layout(rng):
-    """A random MultiArrayLayout: none, Tycho's, or labels no decoder knows (finding 6: random text)."""
+    """A random MultiArrayLayout: none, the old sub-pixel one, or labels no decoder knows (finding 6:
+    random text)."""
     from std_msgs.msg import MultiArrayDimension, MultiArrayLayout
     kind = int(rng.integers(0, 4))
     if kind == 0:

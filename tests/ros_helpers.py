@@ -55,15 +55,14 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
     (the arena at `speed`); returns (truth {stamp: {id: (x, y)}}, camera poses {camera: {id: [(t, x, y)]}},
     fused {id: [(t, x, y)]}, tracker detections {camera: [(t, [ids])]})."""
     from nav_msgs.msg import Odometry
-    from std_msgs.msg import UInt32MultiArray
+    from tycho_msgs.msg import MarkerCorners
     from tycho_common.probe import SimClock, TopicRecorder
-    from tycho_tracker.positions import frame_of_message
     odometry = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(robots)}
     odometry.update({'/camera_%d/epuck_%d/odom' % (i, j): Odometry for i in range(3) for j in range(50)})
     odometry.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     poses = TopicRecorder(ros, odometry, keep=position)
-    detections = TopicRecorder(ros, {'/camera_%d/tracker/positions_subpixel' % i: UInt32MultiArray for i in range(3)},
-                               keep=lambda m: (m.data[0] + m.data[1] * 1e-9, frame_of_message(m).ids.tolist()))
+    detections = TopicRecorder(ros, {'/camera_%d/tracker/marker_corners' % i: MarkerCorners for i in range(3)},
+                               keep=lambda m: (m.header.stamp.to_sec(), list(m.ids)))
     clock = SimClock(ros)
     try:
         launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=robots,
@@ -86,7 +85,7 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
             truth.setdefault(round(t, 6), {})[j] = (x, y)
     cameras = {i: {j: recorded['/camera_%d/epuck_%d/odom' % (i, j)] for j in range(50)} for i in range(3)}
     fused = {j: recorded['/epuck_%d/odometry/filtered' % j] for j in range(50)}
-    return truth, cameras, fused, {i: raw['/camera_%d/tracker/positions_subpixel' % i] for i in range(3)}
+    return truth, cameras, fused, {i: raw['/camera_%d/tracker/marker_corners' % i] for i in range(3)}
 
 
 def clear_parameters(rospy):

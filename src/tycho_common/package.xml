@@ -6,6 +6,7 @@
   <maintainer email="tycho@example.org">Tycho maintainers</maintainer>
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>
+  <exec_depend>genpy</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -7,8 +7,7 @@
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_common</exec_depend>
-  <exec_depend>tycho_cropper</exec_depend>
-  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>tycho_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

@@ -7,7 +7,6 @@
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tycho_common</exec_depend>
-  <exec_depend>tycho_tracker</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

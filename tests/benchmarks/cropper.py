@@ -15,7 +15,7 @@ WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__fi
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
 from ros_helpers import calibrated_sim_session, cpu_seconds, node_pid  # noqa: E402
-from tycho_cropper.polygon import polygon_yaml  # noqa: E402
+from tycho_common.crop import polygon_yaml  # noqa: E402
 
 BORDER = [(20, 20), (1599, 20), (1599, 1199), (20, 1199)]
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')

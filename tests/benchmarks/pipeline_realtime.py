@@ -2,7 +2,7 @@
 """Benchmark of the whole pipeline in real time: the simulated arena (three cameras at 15 fps,
 real_time_factor 1, wall-clock time), three trackers, three transformers and the built-in fusion
 (multi_camera.launch camera:=sim fusion:=builtin). Prints, over --seconds of wall time after a warm-up:
-frames processed of frames sent per camera (stamps of tracker/positions_subpixel among those of
+frames processed of frames sent per camera (stamps of tracker/marker_corners among those of
 camera/camera_info, which the arena publishes with every image), latency image stamp → fused pose
 received (the fusion stamps each output with the newest measurement it used) p50/p95, fused accuracy
 against ground truth (RMSE position, yaw), and CPU (% of one core) and RSS (MB, at the start and the
@@ -48,7 +48,7 @@ def main():
         import rosnode
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import CameraInfo
-        from std_msgs.msg import UInt32MultiArray
+        from tycho_msgs.msg import MarkerCorners
         from tycho_common.probe import TopicRecorder
         from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
@@ -60,7 +60,7 @@ def main():
             arrivals.append(time.time() - msg.header.stamp.to_sec())
 
         topics = {'/%s/camera/camera_info' % c: CameraInfo for c in CAMERAS}
-        topics.update({'/%s/tracker/positions_subpixel' % c: UInt32MultiArray for c in CAMERAS})
+        topics.update({'/%s/tracker/marker_corners' % c: MarkerCorners for c in CAMERAS})
         topics.update({'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(args.robots)})
         topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(args.robots)})
         recorder = TopicRecorder(rospy, topics)
@@ -88,7 +88,7 @@ def main():
     print('%d robots, search %s, %.0f s at real time (wall clock)' % (args.robots, args.search, wall))
     for camera in CAMERAS:
         sent = {m.header.stamp for m in recorded['/%s/camera/camera_info' % camera]}
-        done = {rospy.Time(m.data[0], m.data[1]) for m in recorded['/%s/tracker/positions_subpixel' % camera]}
+        done = {m.header.stamp for m in recorded['/%s/tracker/marker_corners' % camera]}
         print('%s: %d of %d frames processed (%.1f %%)' % (camera, len(done & sent), len(sent),
                                                             100.0 * len(done & sent) / max(len(sent), 1)))
     print('image stamp → fused pose received: p50 %.0f ms, p95 %.0f ms (%d outputs)'

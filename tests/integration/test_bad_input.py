@@ -8,7 +8,7 @@ import pytest
 
 from tycho_common.probe import TopicRecorder
 from tycho_common import aruco
-from tycho_tracker.positions import frame_of_message
+from tycho_common.positions import frame_of_message
 from ros_helpers import EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, image_message, wait_for_subscribers
 
 pytestmark = pytest.mark.integration
@@ -19,11 +19,12 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import Image
     from std_msgs.msg import MultiArrayDimension, MultiArrayLayout, UInt32MultiArray
+    from tycho_msgs.msg import MarkerCorners
     (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
     process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
     recorder = TopicRecorder(ros, {'/camera_0/epuck_7/odom': Odometry,
                                    '/camera_0/tracker/positions_stamped': UInt32MultiArray,
-                                   '/camera_0/tracker/positions_subpixel': UInt32MultiArray})
+                                   '/camera_0/tracker/marker_corners': MarkerCorners})
     positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
     images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
     wait_for_subscribers(positions)
@@ -63,19 +64,20 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
         images.publish(image_message(ros, 'mono8', grey))
         time.sleep(0.3)
     recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'] and
-                        m['/camera_0/tracker/positions_subpixel'], 20, 'the tracker output')
+                        m['/camera_0/tracker/marker_corners'], 20, 'the tracker output')
     recorded = recorder.stop()
     frame = recorded['/camera_0/tracker/positions_stamped'][-1]
     assert list(frame.data[2:3]) == [23] and len(frame.data) == 11
     # The marker's outer edges lie between pixels 39 | 40, 119 | 120 (x) and 19 | 20, 99 | 100 (y).
-    fine = frame_of_message(recorded['/camera_0/tracker/positions_subpixel'][-1])
+    fine, size = frame_of_message(recorded['/camera_0/tracker/marker_corners'][-1])
+    assert size == (160, 120)
     assert fine.ids.tolist() == [23]
     assert fine.corners[0].ravel() == pytest.approx([39.5, 19.5, 119.5, 19.5, 119.5, 99.5, 39.5, 99.5], abs=0.05)
     assert process.poll() is None
     log = open(process.log_path).read()
     assert "skipped a 'no_such_encoding' image" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
     assert 'positions_stamped has 1 entries' in log and 'tag ID 60 is outside the dictionary' in log
-    assert "positions layout ['pixels'] is not Tycho's" in log
+    assert "positions_stamped with a layout (['pixels'])" in log
 
 
 def test_missing_calibration_is_one_fatal_line_naming_file_and_command(ros, launch, tmp_path):

@@ -11,7 +11,7 @@ import pytest
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
 from ros_helpers import log_lines
 from tycho_common.probe import SimClock, TopicRecorder
-from tycho_cropper.polygon import CALIBRATION_COMMAND, polygon_yaml
+from tycho_common.crop import CALIBRATION_COMMAND, polygon_yaml
 from tycho_sim.arena import load_layout
 from tycho_sim.evaluation import tags_in_view, truth_by_stamp
 from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world

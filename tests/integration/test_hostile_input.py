@@ -15,14 +15,15 @@ import pytest
 import yaml
 
 from conftest import ORIGIN_ARG
-from hostile import (DAY, UINT32_MAX, YEAR_2100, SilentPublisher, fuzz_image, fuzz_positions, fuzz_positions_data,
+from hostile import (DAY, UINT32_MAX, YEAR_2100, SilentPublisher, fuzz_corners, fuzz_image, fuzz_positions,
+                     fuzz_positions_data,
                      fuzz_tag_poses)
 from ros_helpers import (EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, cpu_seconds, image_message, log_lines, node_pid,
                          wait_for_subscribers)
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_sim.evaluation import TruthTrack, fused_errors
 from tycho_common import aruco
-from tycho_tracker.positions import encode_positions
+from tycho_common.positions import encode_positions
 from tycho_common.board import board_tag_positions
 
 pytestmark = pytest.mark.integration
@@ -368,9 +369,8 @@ def raw_stamp(ros, secs, nsecs):
 
 def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
     from nav_msgs.msg import Odometry
-    from std_msgs.msg import UInt32MultiArray
     from tycho_common.odometry import tag_poses_message
-    from tycho_msgs.msg import TagPose, TagPoses
+    from tycho_msgs.msg import MarkerCorners, TagPose, TagPoses
     import rosgraph
     silent = SilentPublisher(rosgraph.get_master_uri(), ['/camera_%d/tag_poses' % i for i in range(3)],
                              'tycho_msgs/TagPoses')
@@ -395,7 +395,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
         pubs = {i: ros.Publisher('/camera_%d/tag_poses' % i, TagPoses, queue_size=1000) for i in range(3)}
         odoms = {(i, j): ros.Publisher('/camera_%d/epuck_%d/odom' % (i, j), Odometry, queue_size=100)
                  for i in range(3) for j in (5, 6, 7, 8, 45)}
-        trackers = {i: ros.Publisher('/camera_%d/tracker/positions_subpixel' % i, UInt32MultiArray, queue_size=1000)
+        trackers = {i: ros.Publisher('/camera_%d/tracker/marker_corners' % i, MarkerCorners, queue_size=1000)
                     for i in range(3)}
         for publisher in list(pubs.values()) + list(trackers.values()):   # nobody reads the odom topics now
             wait_for_subscribers(publisher)
@@ -438,7 +438,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
         rng = np.random.default_rng(4)
         for k in range(40000):
             if k % 3 == 0:
-                trackers[k // 3 % 3].publish(fuzz_positions(rng, clock.now()))
+                trackers[k // 3 % 3].publish(fuzz_corners(rng, clock.now()))
             else:
                 pubs[k % 3].publish(fuzz_tag_poses(rng, clock.now()))
             sent += 1

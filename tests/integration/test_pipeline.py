@@ -12,7 +12,7 @@ from tycho_common.probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import arena_to_world, marker_corners_world
-from tycho_tracker.positions import frame_of_message, usable_markers
+from tycho_common.positions import frame_of_message, usable_markers
 from tycho_tracker.regions import frames_to_find
 from tycho_tracker.tracker import DEFAULTS
 
@@ -40,15 +40,15 @@ def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibr
 @pytest.mark.parametrize('realism', ['clean', 'default'])
 def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, realism):
     from nav_msgs.msg import Odometry
-    from std_msgs.msg import UInt32MultiArray
+    from tycho_msgs.msg import MarkerCorners
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     for cam in CAMERAS:
-        topics['/%s/tracker/positions_subpixel' % cam] = UInt32MultiArray
+        topics['/%s/tracker/marker_corners' % cam] = MarkerCorners
         topics.update({'/%s/epuck_%d/odom' % (cam, j): Odometry for j in range(50)})
     recorder = TopicRecorder(ros, topics)
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', realism=realism, fusion='none',
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11)
-    recorder.wait_until(lambda m: all(m['/%s/tracker/positions_subpixel' % c] for c in CAMERAS), 90,
+    recorder.wait_until(lambda m: all(m['/%s/tracker/marker_corners' % c] for c in CAMERAS), 90,
                         'the three trackers')
     recorder.wait_connected(30)
     recorder.clear()
@@ -66,7 +66,7 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
                 published.setdefault(m.header.stamp, set()).add(j)
         # Positions and odometry travel on separate connections: leave out the frames at either end,
         # whose odometry may have arrived before the recording was cleared or after it stopped.
-        frames = [frame_of_message(m) for m in recorded['/%s/tracker/positions_subpixel' % camera.name]][10:-10]
+        frames = [frame_of_message(m)[0] for m in recorded['/%s/tracker/marker_corners' % camera.name]][10:-10]
         reports = [(ros.Time(frame.secs, frame.nsecs), set(frame.ids.tolist())) for frame in frames]
         held, previous = 0, set()
         for frame, (stamp, seen) in zip(frames, reports):

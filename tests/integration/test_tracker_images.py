@@ -16,7 +16,7 @@ from hostile import ScriptedPublisher, SilentPublisher
 from ros_helpers import EXAMPLE_CALIBRATION, image_message, log_lines, wait_for_subscribers
 from tycho_common import aruco
 from tycho_common.checks import IDLE_SWITCH
-from tycho_common.master import outbound_connections
+from tycho_common.master import outbound_subscribers
 from tycho_common.probe import TopicRecorder
 
 pytestmark = pytest.mark.integration
@@ -57,7 +57,7 @@ def wait_for_connection(publisher, topic, subscriber, timeout):
     """Until `publisher`'s bus information lists its connection to `subscriber` on `topic`."""
     import rosgraph
     deadline = time.time() + timeout
-    while (topic, subscriber) not in outbound_connections(rosgraph.get_master_uri(), '/tycho_tests', publisher):
+    while (topic, subscriber) not in outbound_subscribers(rosgraph.get_master_uri(), '/tycho_tests', publisher):
         assert time.time() < deadline, '%s did not connect to %s on %s' % (subscriber, publisher, topic)
         time.sleep(0.1)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tycho_tracker.positions import PositionsFrame
+from tycho_common.positions import PositionsFrame
 from tycho_common.board import board_tag_positions
 from tycho_transformer.calibration import (BoardCalibration, board_centres, calibration_file,
                                            calibration_yaml, fit_board, fit_problem)

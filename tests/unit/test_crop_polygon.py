@@ -1,14 +1,13 @@
-"""The cropper's pure logic: the polygon's mask, display ↔ image coordinates, the crop file (the
-original's schema) and its checks, the click session and where the windows go."""
+"""The crop file and its mask (tycho_common.crop: the original's schema and its checks) and the
+cropper's pure logic: display ↔ image coordinates, the click session and where the windows go."""
 import os
 
 import numpy as np
 import pytest
 
-from tycho_cropper.calibration import CropSession, window_position
-from tycho_cropper.polygon import (CALIBRATION_COMMAND, CropFileError, CropSource, apply_mask, clamp_polygon,
-                                   display_from_image, image_from_display, load_polygon, polygon_mask, polygon_yaml,
-                                   vertices_from_mapping)
+from tycho_common.crop import (CALIBRATION_COMMAND, CropFileError, CropSource, apply_mask, clamp_polygon, load_polygon,
+                               polygon_mask, polygon_yaml, vertices_from_mapping)
+from tycho_cropper.calibration import CropSession, display_from_image, image_from_display, window_position
 
 SQUARE = [(10, 20), (50, 20), (50, 60), (10, 60)]
 

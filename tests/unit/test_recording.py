@@ -17,7 +17,7 @@ def test_both_bags_share_one_timestamp():
 def test_default_topics_are_the_originals_and_what_the_aruco_analysis_needs():
     topics = ['/camera_0/camera/image_rect_color/compressed', '/camera_12/camera/camera_info',
               '/camera_2/camera/image_rect_color', '/epuck_7/odometry/filtered', '/camera_1/tracker/positions_stamped',
-              '/camera_1/epuck_33/odom', '/camera_1/tracker/positions_subpixel', '/camera_0/camera/image_rect_color',
+              '/camera_1/epuck_33/odom', '/camera_1/tracker/marker_corners', '/camera_0/camera/image_rect_color',
               '/epuck_7/odometry/filtered/extra', '/tf', '/camera_2/view', '/camera_2/viewer', '/recorder/state']
     assert matching(SUMMARY_TOPICS, topics) == ['/camera_0/camera/image_rect_color/compressed',
                                                 '/camera_1/epuck_33/odom', '/camera_1/tracker/positions_stamped',

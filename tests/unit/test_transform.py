@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from tycho_tracker.positions import decode_positions
+from tycho_common.positions import decode_positions
 from tycho_transformer.transform import (Calibration, CalibrationError, arena_from_pixels,
                                          calibration_from_values, frame_poses, tag_poses)
 

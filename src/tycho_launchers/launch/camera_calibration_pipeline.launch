@@ -5,7 +5,7 @@
   <arg name="camera" doc="vimba | sim"/>
   <arg name="calibration_dir" doc="where camera_INDEX_transformer.yaml is written"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
-  <arg name="subpixel_corners" doc="true: the calibrator reads tracker/positions_subpixel"/>
+  <arg name="subpixel_corners" doc="true: the calibrator reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="frames" doc="qualifying frames averaged"/>
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
 

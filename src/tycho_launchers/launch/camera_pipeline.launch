@@ -7,7 +7,7 @@
   <arg name="crop_dir" doc="directory of camera_INDEX_cropper.yaml"/>
   <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
-  <arg name="subpixel_corners" doc="true: the transformer reads tracker/positions_subpixel"/>
+  <arg name="subpixel_corners" doc="true: the transformer reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>

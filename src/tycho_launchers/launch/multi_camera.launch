@@ -16,7 +16,7 @@
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
   <arg name="id_confirmation" default="true" doc="true: each transformer publishes a tag once its ID is confirmed (new or jumping IDs seen in 2 of 3 frames, tag-sized, not inside another marker); false: every detection, as the original"/>
   <arg name="search" default="regions" doc="regions: each tracker searches around its tags' predicted positions and one eighth of the image per frame (a new tag is found within 16 frames, 1.1 s at 15 fps, 99 % of them within 8, 0.53 s; tycho_tracker.regions); full: the whole image every frame, as the original"/>
-  <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/positions_subpixel); false: whole pixels (tracker/positions_stamped), as the original"/>
+  <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/marker_corners); false: whole pixels (tracker/positions_stamped), as the original"/>
   <arg name="fusion" default="robot_localization"
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
   <arg name="ukf_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"

@@ -10,7 +10,7 @@
        doc="where camera_I_transformer.yaml are written: tycho_transformer/config for real cameras, tycho_sim/calibration for the simulated ones"/>
   <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
        doc="ArUco detector parameters of the trackers"/>
-  <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/positions_subpixel); false: whole pixels (tracker/positions_stamped), as the original"/>
+  <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/marker_corners); false: whole pixels (tracker/positions_stamped), as the original"/>
   <arg name="frames" default="30" doc="qualifying frames averaged per camera"/>
   <arg name="max_residual_mm" default="5.0" doc="refuse a calibration whose fit residual (RMS) exceeds this"/>
   <arg name="timeout" default="600" doc="s before the supervisor gives up"/>

@@ -1,7 +1,7 @@
 """Validation of the inputs the Tycho nodes share: images, stamps, covariances. One place per kind;
 each check returns None for a good input or a Problem (a fixed kind for rate limiting, and one line
 saying what is wrong and what to do). Positions arrays are checked next to their codec
-(tycho_tracker.positions), tag poses where the fusion reads them (tycho_fusion.intake).
+(tycho_common.positions), tag poses where the fusion reads them (tycho_fusion.intake).
 """
 import collections
 import time

@@ -38,7 +38,7 @@ def topic_publishers(master_uri, caller_id):
     return {topic: list(nodes) for topic, nodes in _answer(xmlrpc_server(master_uri).getSystemState(caller_id))[0]}
 
 
-def outbound_connections(master_uri, caller_id, node):
+def outbound_subscribers(master_uri, caller_id, node):
     """{(topic, subscriber)} of the live outbound connections of `node` (its getBusInfo); empty for a
     node that is gone or does not answer."""
     try:

@@ -1,7 +1,31 @@
 """The click calibration of one camera's region of interest, without the window: vertices in
 full-resolution pixels from clicks on the image shown scaled by `ratio`, undo, closing and what to tell
-the user; and where each camera's window goes on the screen."""
-from tycho_cropper.polygon import image_from_display, polygon_problem
+the user; where each camera's window goes on the screen; and where its crop file is by default."""
+import os
+
+from tycho_common.crop import polygon_problem
+
+
+def crop_file(namespace, directory=None):
+    """Path of the crop file of the camera in `namespace` (e.g. /camera_0): <directory>/<ns>_cropper.yaml,
+    by default in tycho_cropper/config (the original's place)."""
+    if directory is None:
+        from tycho_common.paths import package_dir
+        directory = os.path.join(package_dir('tycho_cropper', __file__), 'config')
+    name = namespace.strip('/').replace('/', '_') or 'camera'
+    return os.path.join(directory, '%s_cropper.yaml' % name)
+
+
+def image_from_display(x, y, ratio, width, height):
+    """The full-resolution pixel of display point (x, y) of an image shown scaled by `ratio`: rounded
+    (the original truncated) and clamped to the width × height image."""
+    return (min(max(int(round(x / ratio)), 0), width - 1), min(max(int(round(y / ratio)), 0), height - 1))
+
+
+def display_from_image(x, y, ratio):
+    """Where full-resolution pixel (x, y) is drawn in the display scaled by `ratio`."""
+    return x * ratio, y * ratio
+
 
 HELP = 'left click: add a vertex · Backspace/Ctrl-Z: remove the last · right click/Enter: close · Esc: cancel'
 

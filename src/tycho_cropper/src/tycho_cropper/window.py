@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 
 from tycho_cropper.calibration import HELP
-from tycho_cropper.polygon import display_from_image
+from tycho_cropper.calibration import display_from_image
 
 LINE, CLOSING, VERTEX = '#ffd000', '#ff8000', '#ff3030'   # on a grey floor: yellow edges, red vertices
 

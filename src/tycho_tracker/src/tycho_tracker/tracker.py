@@ -5,7 +5,7 @@ from tycho_common.params import Param, one_of, positive, read_params
 from tycho_common import aruco
 from tycho_common.images import GreyFrame
 from tycho_tracker.edges import corners_from_edges, read_boxes
-from tycho_tracker.positions import SUBPIXELS, positions_message
+from tycho_common.positions import corners_message, positions_message
 from tycho_tracker.regions import ALL, FIRST, OTHERS, RegionSearch, detect_in_regions
 
 
@@ -120,8 +120,9 @@ class MarkerTracker(object):
             corners = corners_from_edges(frame.convert(read_boxes(corners)), corners)
         return ids, corners
 
-    def messages(self, image, secs, nsecs):
-        """(positions_stamped, positions_subpixel) messages of the image (as markers()) stamped (secs, nsecs)."""
+    def messages(self, image, secs, nsecs, frame_id=''):
+        """(positions_stamped, marker_corners) messages of the image (as markers()) stamped (secs, nsecs)."""
         ids, corners = self.markers(image, secs + nsecs * 1e-9)
+        height, width = image.shape[:2]
         return (positions_message(secs, nsecs, ids, corners),
-                positions_message(secs, nsecs, ids, corners, SUBPIXELS))
+                corners_message(secs, nsecs, frame_id, width, height, ids, corners))

@@ -14,7 +14,7 @@ import numpy as np
 
 from tycho_common.checks import Problem
 from tycho_common.params import Param
-from tycho_tracker.positions import usable_markers
+from tycho_common.positions import usable_markers
 from tycho_transformer.confirmation import marker_checks
 
 Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
@@ -47,9 +47,9 @@ def pose_covariance(planar):
 
 
 #: Which tracker topic the transformer and the calibrator read; one definition for both nodes.
-SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read tracker/positions_subpixel '
-                               '(corners in 1/256 px); false: tracker/positions_stamped (whole pixels, '
-                               'the original)')
+SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read tracker/marker_corners '
+                               '(tycho_msgs/MarkerCorners, sub-pixel); false: tracker/positions_stamped (whole '
+                               'pixels, the original)')
 
 TagPose = collections.namedtuple('TagPose', 'tag_id x y yaw')
 YAW_ESTIMATES = ('top_edge', 'square_fit')

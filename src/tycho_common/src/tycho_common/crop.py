@@ -1,5 +1,6 @@
 """The region of interest of a camera: a polygon in full-resolution image pixels, its YAML file (the
-original's schema, `point_<k>: [x, y]`) and its mask.
+original's schema, `point_<k>: [x, y]`) and its mask; what the tracker masks its images with and the
+cropper (tycho_cropper) writes and applies.
 
 A crop file is refused, with one line naming the file and the command that makes it, when it is
 missing, not YAML, not a mapping, has a vertex that is not two finite numbers, a gap in its numbering,
@@ -11,16 +12,6 @@ import numpy as np
 
 CALIBRATION_COMMAND = 'roslaunch tycho_launchers cropper_calibration.launch'
 KEY_PREFIX = 'point_'
-
-
-def crop_file(namespace, directory=None):
-    """Path of the crop file of the camera in `namespace` (e.g. /camera_0): <directory>/<ns>_cropper.yaml,
-    by default in tycho_cropper/config (the original's place)."""
-    if directory is None:
-        from tycho_common.paths import package_dir
-        directory = os.path.join(package_dir('tycho_cropper', __file__), 'config')
-    name = namespace.strip('/').replace('/', '_') or 'camera'
-    return os.path.join(directory, '%s_cropper.yaml' % name)
 
 
 class CropFileError(ValueError):
@@ -105,17 +96,6 @@ def polygon_mask(vertices, width, height):
     mask = np.zeros((height, width), np.uint8)
     cv2.fillPoly(mask, [np.array(vertices, np.int32).reshape(-1, 1, 2)], 255, cv2.LINE_8)
     return mask
-
-
-def image_from_display(x, y, ratio, width, height):
-    """The full-resolution pixel of display point (x, y) of an image shown scaled by `ratio`: rounded
-    (the original truncated) and clamped to the width × height image."""
-    return (min(max(int(round(x / ratio)), 0), width - 1), min(max(int(round(y / ratio)), 0), height - 1))
-
-
-def display_from_image(x, y, ratio):
-    """Where full-resolution pixel (x, y) is drawn in the display scaled by `ratio`."""
-    return x * ratio, y * ratio
 
 
 class CropSource(object):

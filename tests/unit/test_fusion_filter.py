@@ -69,7 +69,7 @@ def test_T1a_first_message_starts_the_tag_exactly_a_later_image_confirms_it():
     eng.add(CAM2, 7, 0.995, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
     # Departure: the track is tentative (not published) until a pose of a later image confirms it.
     assert eng.tick(1.0) == []
-    assert eng.initialised[0] and not eng.confirmed[0]
+    assert eng.tracks.initialised[0] and not eng.tracks.confirmed[0]
     x, P = eng.bank.x[0], eng.bank.P[0]
     assert np.allclose(x[[X, Y, YAW]], [1, 2, 0.5], atol=1e-12)
     assert np.allclose(x[[VX, VY, VYAW]], 0)
@@ -88,7 +88,7 @@ def test_departure_an_unconfirmed_track_is_dropped_and_a_silent_one_forgotten():
     eng.add(CAM2, 7, 1.1, 'odom', 2.0, 2.0, 0.5, cov(1e-6))        # out of reach: does not confirm it
     for now in np.arange(1.1, 1.0 + eng.confirm_timeout + 0.1, TICK):
         assert eng.tick(now) == []
-    assert not eng.initialised[0]
+    assert not eng.tracks.initialised[0]
     # A confirmed track is published held once stale, then no longer once forgotten.
     started(eng, t=3.0)
     outputs = [(now, eng.tick(now)) for now in np.arange(3.0 + TICK, 3.0 + eng.forget_timeout + 1.0, TICK)]
@@ -101,7 +101,7 @@ def test_departure_unserved_tags_are_refused():
     eng = FusionEngine(fusion_config(UKF_TYCHO), [3, 7])
     for tag in (5, 8, -1, 2 ** 40):
         assert 'not one this fusion serves' in eng.add(CAM2, tag, 1.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
-    assert not eng.initialised.any() and len(eng._queued) == 0
+    assert not eng.tracks.initialised.any() and len(eng._queued) == 0
 
 
 def test_departure_bad_covariances_and_poses_are_refused():
@@ -362,3 +362,15 @@ def test_tags_are_independent_whatever_their_cameras_send_together():
                 if single:
                     assert np.allclose(single[0].state, merged[tag].state, atol=1e-12)
                     assert np.allclose(single[0].covariance, merged[tag].covariance, atol=1e-15)
+
+
+def test_a_dropped_track_is_exactly_a_tag_never_seen():
+    from tycho_fusion.engine import Tracks
+    tracks, fresh = Tracks(3, 2), Tracks(3, 2)
+    for name, _, _ in tracks.fields:
+        field = getattr(tracks, name)
+        field[...] = np.ones_like(field) * 7
+    tracks.reset([1])
+    for name, _, _ in tracks.fields:
+        assert np.array_equal(getattr(tracks, name)[1], getattr(fresh, name)[1], equal_nan=True), name
+        assert (getattr(tracks, name)[[0, 2]] == 7).all(), name

@@ -72,6 +72,39 @@ _PENDING = np.dtype([('time', 'f8'), ('seq', 'i8'), ('row', 'i8'), ('group', 'i8
                      ('z', 'f8', (3,)), ('R', 'f8', (3, 3)), ('half_turn', 'f8')])
 
 
+class Tracks(object):
+    """Every tag's track, one array per field over the tags (row k: tag_ids[k]). Each field is
+    declared once, with its shape per tag and its value for a tag without a track; reset(rows) puts
+    every field of those rows back to it. (The filter's state and covariance are the FilterBank's.)"""
+
+    def __init__(self, tags, sensors):
+        self.fields = (
+            ('initialised', (), False),         # started, at its first absolute pose
+            ('confirmed', (), False),           # an absolute pose of a later image agreed: published
+            ('started_at', (), -np.inf),        # tick time at which the tentative track started
+            ('frozen', (), False),              # stale: no camera saw it for stale_timeout
+            ('filter_time', (), 0.0),           # time of the filter's state
+            ('last_output', (), -np.inf),       # stamp of the last published estimate
+            ('last_measurement', (), -np.inf),  # stamp of the newest measurement fused
+            ('last_pose_time', (), -np.inf),    # stamp of the newest absolute pose accepted
+            # Rejected poses that agree with each other: where the last was, when, how many in a row.
+            ('candidate', (2,), 0.0),
+            ('candidate_time', (), -np.inf),
+            ('candidate_count', (), 0),
+            # Per input topic: the last accepted stamp, and a differential input's previous pose.
+            ('last_stamp', (sensors,), -np.inf),
+            ('previous_stamp', (sensors,), np.nan),
+            ('previous_pose', (sensors, 3), 0.0),
+            ('previous_covariance', (sensors, 3, 3), 0.0),
+        )
+        for name, shape, empty in self.fields:
+            setattr(self, name, np.full((tags,) + shape, empty, type(empty)))
+
+    def reset(self, rows):
+        for name, _, empty in self.fields:
+            getattr(self, name)[rows] = empty
+
+
 class FusionEngine(object):
     """All tags of one fusion: add() measurements as they arrive, tick() at the output frequency."""
 
@@ -83,19 +116,8 @@ class FusionEngine(object):
         self.bank = FilterBank(n, config.process_noise, config.initial_covariance)
         self.stale_timeout, self.confirm_timeout, self.forget_timeout = stale_timeout, confirm_timeout, forget_timeout
         self.jump_distance, self.max_speed, self.max_turn_rate = jump_distance, max_speed, max_turn_rate
-        self.last_pose_time = np.full(n, -np.inf)
-        # Rejected poses that agree with each other: where they are, when the last was, how many.
-        self.candidate = np.zeros((n, 2))
-        self.candidate_time = np.full(n, -np.inf)
-        self.candidate_count = np.zeros(n, int)
+        self.tracks = Tracks(n, len(config.sensors))
         self.rejected = 0
-        self.filter_time = np.zeros(n)
-        self.initialised = np.zeros(n, bool)
-        self.confirmed = np.zeros(n, bool)
-        self.started_at = np.full(n, -np.inf)     # tick time at which a tentative track started
-        self.frozen = np.zeros(n, bool)
-        self.last_output = np.full(n, -np.inf)
-        self.last_measurement = np.full(n, -np.inf)
         self.pending = np.zeros(0, _PENDING)
         self._queued = []         # record arrays added since the last tick, joined to `pending` there
         self._seq = 0
@@ -112,11 +134,6 @@ class FusionEngine(object):
         self._group_indices = [tuple((VELOCITY if differential else POSE)[k] for k in positions)
                                for differential, positions in kinds]
         self._group_absolute = [not differential for differential, _ in kinds]
-        # Per (sensor, tag): the last accepted stamp, and the previous pose of a differential input.
-        self._last_stamp = np.full((len(sensors), n), -np.inf)
-        self._previous_stamp = np.full((len(sensors), n), np.nan)
-        self._previous_pose = np.zeros((len(sensors), n, 3))
-        self._previous_covariance = np.zeros((len(sensors), n, 3, 3))
 
     def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
         """Queues one pose (covariance: 3 × 3 of x, y, yaw). Returns the problem text of a dropped
@@ -170,21 +187,21 @@ class FusionEngine(object):
                    % (topic[k], self.tag_ids[rows[k]]))
         ok &= drop(ok & (frames != self.config.world_frame), 'wrong frame', lambda k: '%s tag %d: frame %r is '
                    'not %r; ignored' % (topic[k], self.tag_ids[rows[k]], frames[k], self.config.world_frame))
-        last = self._last_stamp[sensors, rows]
+        last = self.tracks.last_stamp[rows, sensors]
         ok &= drop(ok & (stamps < last), 'older stamp', lambda k: '%s tag %d: stamp %.3f older than the previous '
                    '%.3f; ignored' % (topic[k], self.tag_ids[rows[k]], stamps[k], last[k]))
-        self._last_stamp[sensors[ok], rows[ok]] = stamps[ok]
+        self.tracks.last_stamp[rows[ok], sensors[ok]] = stamps[ok]
         differential = self._differential[sensors]
 
         # Differential inputs: the motion since the same topic's previous pose.
         d = np.flatnonzero(ok & differential)
         ds, dr = sensors[d], rows[d]
-        previous_stamp = self._previous_stamp[ds, dr]
-        previous_pose = self._previous_pose[ds, dr]
-        previous_covariance = self._previous_covariance[ds, dr]
-        self._previous_stamp[ds, dr] = stamps[d]
-        self._previous_pose[ds, dr] = poses[d]
-        self._previous_covariance[ds, dr] = covariances[d]
+        previous_stamp = self.tracks.previous_stamp[dr, ds]
+        previous_pose = self.tracks.previous_pose[dr, ds]
+        previous_covariance = self.tracks.previous_covariance[dr, ds]
+        self.tracks.previous_stamp[dr, ds] = stamps[d]
+        self.tracks.previous_pose[dr, ds] = poses[d]
+        self.tracks.previous_covariance[dr, ds] = covariances[d]
         with np.errstate(invalid='ignore', divide='ignore'):
             dt = stamps[d] - previous_stamp                       # NaN without a previous pose
             moved = dt > 0
@@ -231,51 +248,46 @@ class FusionEngine(object):
             due_now = self.pending['time'] <= now
             due, self.pending = self.pending[due_now], self.pending[~due_now]
             self._fuse(due, now)
-        unconfirmed = self.initialised & ~self.confirmed & (now - self.started_at > self.confirm_timeout)
-        forgotten = self.initialised & (now - self.last_measurement > self.forget_timeout)
+        unconfirmed = self.tracks.initialised & ~self.tracks.confirmed & (now - self.tracks.started_at > self.confirm_timeout)
+        forgotten = self.tracks.initialised & (now - self.tracks.last_measurement > self.forget_timeout)
         if np.any(unconfirmed | forgotten):
             self._drop(np.flatnonzero(unconfirmed | forgotten))
-        going_stale = self.initialised & ~self.frozen & (now - self.last_measurement > self.stale_timeout)
+        going_stale = self.tracks.initialised & ~self.tracks.frozen & (now - self.tracks.last_measurement > self.stale_timeout)
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
-            self.frozen |= going_stale
+            self.tracks.frozen |= going_stale
         out = []
-        published = self.initialised & self.confirmed
-        advanced = published & (self.filter_time > self.last_output)
+        published = self.tracks.initialised & self.tracks.confirmed
+        advanced = published & (self.tracks.filter_time > self.tracks.last_output)
         for row in np.flatnonzero(advanced):
-            self.last_output[row] = self.filter_time[row]
-            out.append(Estimate(self.tag_ids[row], float(self.filter_time[row]), self.bank.x[row].copy(),
-                                self.bank.P[row].copy(), bool(self.frozen[row])))
+            self.tracks.last_output[row] = self.tracks.filter_time[row]
+            out.append(Estimate(self.tag_ids[row], float(self.tracks.filter_time[row]), self.bank.x[row].copy(),
+                                self.bank.P[row].copy(), bool(self.tracks.frozen[row])))
         period = self.config.sensor_timeout
         # 0.9: a timer tick that comes a little early still counts as a whole period.
-        due_output = published & ~advanced & (now - self.last_output >= 0.9 * period)
+        due_output = published & ~advanced & (now - self.tracks.last_output >= 0.9 * period)
         # Predictions continue the images' time line; a tag that no camera sees any more (frozen) is
         # held in place at `now`.
-        target = np.where(self.frozen, now, self.last_output + period)
-        reachable = self.frozen | (target - self.filter_time <= EXTRAPOLATION * period + 1e-9)
+        target = np.where(self.tracks.frozen, now, self.tracks.last_output + period)
+        reachable = self.tracks.frozen | (target - self.tracks.filter_time <= EXTRAPOLATION * period + 1e-9)
         rows = np.flatnonzero(due_output & reachable & (target <= now + 1e-9))
         if len(rows):
             times = target[rows]
-            states, covariances = self.bank.predicted(rows, times - self.filter_time[rows])
-            self.last_output[rows] = times
-            out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.frozen[row]))
+            states, covariances = self.bank.predicted(rows, times - self.tracks.filter_time[rows])
+            self.tracks.last_output[rows] = times
+            out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.tracks.frozen[row]))
                     for row, t, x, P in zip(rows, times, states, covariances)]
         return out
 
     def status(self):
         """(IDs tracked and seen, IDs tracked but stale): the confirmed tags."""
-        tracked = self.initialised & self.confirmed
-        return ([self.tag_ids[r] for r in np.flatnonzero(tracked & ~self.frozen)],
-                [self.tag_ids[r] for r in np.flatnonzero(tracked & self.frozen)])
+        tracked = self.tracks.initialised & self.tracks.confirmed
+        return ([self.tag_ids[r] for r in np.flatnonzero(tracked & ~self.tracks.frozen)],
+                [self.tag_ids[r] for r in np.flatnonzero(tracked & self.tracks.frozen)])
 
     def _drop(self, rows):
         """Tags `rows` are no longer tracked: not published until a new track starts and is confirmed."""
-        self.initialised[rows] = self.confirmed[rows] = self.frozen[rows] = False
-        self.last_output[rows] = self.last_measurement[rows] = self.last_pose_time[rows] = -np.inf
-        self.started_at[rows] = self.candidate_time[rows] = -np.inf
-        self.candidate_count[rows] = 0
-        self.filter_time[rows] = 0.0
-        self._previous_stamp[:, rows] = np.nan      # a differential input starts afresh too
+        self.tracks.reset(rows)
         self.bank.reset(rows)
 
     def _fuse(self, due, now):
@@ -290,13 +302,13 @@ class FusionEngine(object):
         for r in range(int(rank.max()) + 1):
             batch = due[rank == r]
             rows, times = batch['row'], batch['time']
-            step = times - self.filter_time[rows]
+            step = times - self.tracks.filter_time[rows]
             moving = step > 0
             if np.any(moving):
                 self.bank.predict(rows[moving], step[moving])
-            self.filter_time[rows] = np.maximum(self.filter_time[rows], times)
-            self.last_measurement[rows] = np.maximum(self.last_measurement[rows], times)
-            self.frozen[rows] = False
+            self.tracks.filter_time[rows] = np.maximum(self.tracks.filter_time[rows], times)
+            self.tracks.last_measurement[rows] = np.maximum(self.tracks.last_measurement[rows], times)
+            self.tracks.frozen[rows] = False
             groups = batch['group']
             for group in np.unique(groups):
                 same = groups == group
@@ -309,13 +321,13 @@ class FusionEngine(object):
         R = members['R'][:, positions][:, :, positions]
         if self._group_absolute[group]:
             times = members['time']
-            z, R = self._carried_forward(rows, indices, z, R, self.filter_time[rows] - times)
+            z, R = self._carried_forward(rows, indices, z, R, self.tracks.filter_time[rows] - times)
             keep = self._plausible(rows, indices, z, times)
             if not np.all(keep):
                 rows, z, R, times = rows[keep], z[keep], R[keep], times[keep]
             if not len(rows):
                 return
-            self.last_pose_time[rows] = np.maximum(self.last_pose_time[rows], times)
+            self.tracks.last_pose_time[rows] = np.maximum(self.tracks.last_pose_time[rows], times)
         elif VX in indices and VY in indices:
             z, R = self._to_body_frame(rows, indices, z, R, members['half_turn'])
         self.bank.correct(rows, indices, z, R, [k for k, i in enumerate(indices) if i == YAW])
@@ -361,31 +373,31 @@ class FusionEngine(object):
         x = self.bank.x[rows]
         xy = z[:, [indices.index(X), indices.index(Y)]]
         distance = np.hypot(xy[:, 0] - x[:, X], xy[:, 1] - x[:, Y])
-        reach = self.jump_distance + self.max_speed * np.maximum(times - self.last_pose_time[rows], 0.0)
+        reach = self.jump_distance + self.max_speed * np.maximum(times - self.tracks.last_pose_time[rows], 0.0)
         keep = distance <= reach
-        self.confirmed[rows[keep & (times > self.last_pose_time[rows])]] = True
+        self.tracks.confirmed[rows[keep & (times > self.tracks.last_pose_time[rows])]] = True
         self.rejected += int(np.sum(~keep))
-        from_candidate = np.hypot(*(xy - self.candidate[rows]).T)
-        gap = times - self.candidate_time[rows]
+        from_candidate = np.hypot(*(xy - self.tracks.candidate[rows]).T)
+        gap = times - self.tracks.candidate_time[rows]
         agrees = (gap >= 0) & (gap <= RESTART_GAP) & (from_candidate <= self.jump_distance + self.max_speed * gap)
-        self.candidate_count[rows] = np.where(keep, 0, np.where(agrees, self.candidate_count[rows] + 1, 1))
+        self.tracks.candidate_count[rows] = np.where(keep, 0, np.where(agrees, self.tracks.candidate_count[rows] + 1, 1))
         rejected = rows[~keep]
-        self.candidate[rejected], self.candidate_time[rejected] = xy[~keep], times[~keep]
-        restart = ~keep & (self.candidate_count[rows] >= RESTART_AFTER)
+        self.tracks.candidate[rejected], self.tracks.candidate_time[rejected] = xy[~keep], times[~keep]
+        restart = ~keep & (self.tracks.candidate_count[rows] >= RESTART_AFTER)
         if np.any(restart):
             rows_restart = rows[restart]
             self.bank.initialise(rows_restart, z[restart][:, [indices.index(i) for i in POSE]],
                                  np.tile(np.eye(3) * 1e-6, (len(rows_restart), 1, 1)))
-            self.candidate_count[rows_restart] = 0
-            self.confirmed[rows_restart] = True       # RESTART_AFTER poses agreeing confirm it
-            self.last_pose_time[rows_restart] = times[restart]
+            self.tracks.candidate_count[rows_restart] = 0
+            self.tracks.confirmed[rows_restart] = True       # RESTART_AFTER poses agreeing confirm it
+            self.tracks.last_pose_time[rows_restart] = times[restart]
         return keep
 
     def _start_tags(self, due, now):
         """`due` (sorted by tag) without what comes before each new tag's first absolute pose, that
         pose starting the tag as a tentative track at tick `now` (earlier differential measurements
         carry no position)."""
-        new = ~self.initialised[due['row']]
+        new = ~self.tracks.initialised[due['row']]
         if not np.any(new):
             return due
         keep = ~new
@@ -393,12 +405,12 @@ class FusionEngine(object):
         for k in np.flatnonzero(new):
             entry = due[k]
             row = entry['row']
-            if self.initialised[row] or not (entry['absolute'] and full_pose[entry['group']]):
+            if self.tracks.initialised[row] or not (entry['absolute'] and full_pose[entry['group']]):
                 # Measurements after the starting pose are fused as usual.
-                keep[k] = bool(self.initialised[row])
+                keep[k] = bool(self.tracks.initialised[row])
                 continue
             self.bank.initialise([row], entry['z'][None], entry['R'][None])
-            self.initialised[row] = True
-            self.started_at[row] = now
-            self.filter_time[row] = self.last_measurement[row] = self.last_pose_time[row] = entry['time']
+            self.tracks.initialised[row] = True
+            self.tracks.started_at[row] = now
+            self.tracks.filter_time[row] = self.tracks.last_measurement[row] = self.tracks.last_pose_time[row] = entry['time']
         return due[keep]

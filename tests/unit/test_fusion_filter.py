@@ -368,9 +368,8 @@ def test_a_dropped_track_is_exactly_a_tag_never_seen():
     from tycho_fusion.engine import Tracks
     tracks, fresh = Tracks(3, 2), Tracks(3, 2)
     for name, _, _ in tracks.fields:
-        field = getattr(tracks, name)
-        field[...] = np.ones_like(field) * 7
+        getattr(tracks, name)[...] = 1
     tracks.reset([1])
     for name, _, _ in tracks.fields:
         assert np.array_equal(getattr(tracks, name)[1], getattr(fresh, name)[1], equal_nan=True), name
-        assert (getattr(tracks, name)[[0, 2]] == 7).all(), name
+        assert (getattr(tracks, name)[[0, 2]] == 1).all(), name

@@ -84,7 +84,7 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
         clock.stop()
     assert [m.state for m in states.get('/recorder/state')][-3:] == ['recording', 'stopping', 'idle']
     log = open(process.log_path).read()
-    assert 'ARGoS initialised its experiment' in log and 'a recording is running already; nothing changed' in log
+    assert 'ARGoS initialised its experiment' in log and 'start asked while recording' in log
     assert "unknown /argos3/status 'Bogus'" in log and 'nothing is recording; nothing changed' in log
     assert list(stopped.bags) == list(started.bags) and len(started.bags) == 2
     summary_bag, video_bag = started.bags

@@ -13,7 +13,7 @@
   <arg name="compress" default="true" doc="true: a compressor per camera makes camera/image_rect_color/compressed where nothing else does"/>
   <arg name="compress_rate" default="2" doc="compressed images per second and camera"/>
 
-  <node pkg="tycho_recorder" type="recorder_node" name="recorder" output="screen" clear_params="true">
+  <node pkg="tycho_recorder" type="recorder_node" name="recorder" output="screen" clear_params="true" respawn="true" respawn_delay="1">
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="min_free_gb" value="$(arg min_free_gb)"/>
     <rosparam if="$(eval summary_topics != '')" param="summary_topics" subst_value="true">$(arg summary_topics)</rosparam>

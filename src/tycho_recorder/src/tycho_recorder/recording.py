@@ -109,3 +109,84 @@ def reindex_bag(path):
     """`rosbag reindex` of a bag left active, in place (rosbag keeps a .orig.active copy, which finish_bag
     removes once the repaired bag is in place)."""
     subprocess.check_call(['rosbag', 'reindex', path], stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+
+
+class RecorderProcesses(object):
+    """The recorder's backend (tycho_recorder.machine): two `rosbag record` processes per recording, in
+    the recorder node's namespace. `connected(node)`: the (topic, subscriber) pairs of a node's live
+    outbound connections; `publishers()`: {topic: [publisher nodes]} at the master."""
+
+    def __init__(self, params, directory, namespace, base_name, binary, publishers, connected):
+        self.params, self.directory, self.namespace, self.base_name = params, directory, namespace, base_name
+        self.binary, self.publishers, self.connected = binary, publishers, connected
+        self._next = []      # (bag, patterns, kind) of the recording bag_paths() named
+
+    def disk_problem(self):
+        try:
+            os.makedirs(self.directory, exist_ok=True)
+        except OSError:
+            pass      # said by the disk check
+        return disk_problem(self.directory, self.params['min_free_gb'] * 1e9)
+
+    def _wanted(self):
+        bags = bag_paths(self.directory, time.localtime(), self.params['bag_prefix'])
+        return [(bag, patterns, kind) for bag, patterns, kind in
+                zip(bags, (self.params['summary_topics'], self.params['video_topics']), ('summary', 'video'))
+                if patterns]
+
+    def bag_paths(self):
+        self._next = self._wanted()
+        return [bag for bag, _, _ in self._next]
+
+    def begin(self):
+        """Starts the recorders of the bags bag_paths() named; their handles."""
+        handles = []
+        for bag, patterns, kind in self._next:
+            name = '%s_%s_record' % (self.base_name, kind)    # in this node's namespace (roscpp names have no /)
+            process = start_recorder(record_command(self.binary, bag, patterns, name, self.params['buffer_mb']),
+                                     bag + '.log')
+            handles.append((bag, process, self.namespace + name, patterns))
+        return handles
+
+    def exited(self, handles):
+        return [bag for bag, process, _, _ in handles if process.poll() is not None]
+
+    def unconfirmed(self, handles):
+        """What keeps the start from being confirmed: a recorder that exited, or the existing topics to
+        record whose publishers have no connection to their recorder yet (registration with the
+        master comes before the connection: only a publisher's own bus information says that messages
+        reach the recorder)."""
+        dead = self.exited(handles)
+        if dead:
+            return ['(the recorder of %s exited: see %s.log)' % (b, b) for b in dead]
+        publishers = self.publishers()
+        connected, missing = {}, []
+        for bag, _, recorder, patterns in handles:
+            for topic in matching(patterns, publishers):
+                for node in publishers[topic]:
+                    if node not in connected:
+                        connected[node] = self.connected(node)
+                    if (topic, recorder) not in connected[node]:
+                        missing.append('%s from %s (%s)' % (topic, node, os.path.basename(bag)))
+        return missing
+
+    def end(self, handles):
+        """Stops the recorders and checks their bags: [(ok, what happened)] per bag."""
+        outcomes = []
+        for bag, process, _, _ in handles:
+            status = stop_recorder(process, self.params['stop_timeout'])
+            ok, what = finish_bag(bag, reindex_bag)
+            outcomes.append((ok, '%s %s (recorder exit status %s)' % (os.path.basename(bag), what, status)))
+        return outcomes
+
+    def left_active(self):
+        """Bags of this recorder's prefix left .active in its directory."""
+        try:
+            names = sorted(os.listdir(self.directory))
+        except OSError:
+            return []
+        return [os.path.join(self.directory, n) for n in names
+                if n.startswith(self.params['bag_prefix']) and n.endswith('.bag.active')]
+
+    def finish(self, bag):
+        return finish_bag(bag, reindex_bag)

@@ -5,7 +5,6 @@ The window is 1 s and the updater publishes once a second, so a camera that stop
 2 s, and OK again within 2 s of its return (on the node's clock: simulated time in simulations).
 """
 import collections
-import math
 
 from tycho_common.params import Param, positive
 
@@ -66,23 +65,19 @@ def camera_health(image_rate, processed_rate, latency, params):
     return OK, 'tracking'
 
 
-DIAGNOSTIC_PERIOD = 1.0   # s, diagnostic_updater's default ~diagnostic_period
+#: Every node that publishes /diagnostics declares this (diagnostic_updater's own name and default).
+DIAGNOSTIC_PARAMS = (Param('diagnostic_period', 1.0, float, 's between two /diagnostics updates', positive),)
 
 
-def start_diagnostics(rospy, hardware_id, task, fill, problems):
+def start_diagnostics(rospy, hardware_id, task, fill, problems, period):
     """Publishes `task` on /diagnostics for `hardware_id` (e.g. camera_0), fill(stat) setting its level,
-    message and values (a diagnostic_updater.DiagnosticStatusWrapper); updated every
-    ~diagnostic_period (1 s, read at start) on the node's clock, by a timer of that period (not one
-    polling the updater ten times a second: a few ms of CPU per second in every node). `problems`:
-    the node's ProblemLog (an exception in fill is one line)."""
+    message and values (a diagnostic_updater.DiagnosticStatusWrapper); updated every `period` s
+    (~diagnostic_period) on the node's clock, by a timer of that period (not one polling the updater
+    ten times a second: a few ms of CPU per second in every node). `problems`: the node's ProblemLog
+    (an exception in fill is one line)."""
     import diagnostic_updater
 
     from tycho_common.logs import guarded
-    period = rospy.get_param('~diagnostic_period', DIAGNOSTIC_PERIOD)
-    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period < math.inf:
-        rospy.logwarn('%s: ~diagnostic_period %r is not a positive number of seconds; %g s instead', task,
-                      period, DIAGNOSTIC_PERIOD)
-        period = DIAGNOSTIC_PERIOD
     updater = diagnostic_updater.Updater()
     updater.setHardwareID(hardware_id)
     updater.add(task, guarded(problems, 'diagnostics')(fill))

@@ -37,7 +37,7 @@ EPUCK_BGR = (0.70, 0.72, 0.70)
 BOARD_BGR = (0.45, 0.62, 0.72)
 FLOOR_GREY = 0.45
 NOISE_BANK = 4
-SUPERSAMPLE = 3                            # bodies are drawn at 4 × 4 samples per pixel, then averaged
+SUPERSAMPLE = 3                            # bodies are drawn at 3 × 3 samples per pixel, then averaged
 
 
 def _premultiplied(bgr, alpha):

@@ -1,6 +1,6 @@
 """What the tracker node does with one image, and its parameters."""
 from tycho_common.checks import STAMP_PARAMS
-from tycho_common.health import CAMERA_HEALTH_PARAMS
+from tycho_common.health import CAMERA_HEALTH_PARAMS, DIAGNOSTIC_PARAMS
 from tycho_common.params import Param, one_of, positive, read_params
 from tycho_common import aruco
 from tycho_common.images import GreyFrame
@@ -41,7 +41,7 @@ TRACKER_PARAMS = (
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
           'image; a costly image (noise) makes it skip the next ones instead (a 15 fps camera needs less)',
           share),
-) + STAMP_PARAMS + CAMERA_HEALTH_PARAMS
+) + STAMP_PARAMS + CAMERA_HEALTH_PARAMS + DIAGNOSTIC_PARAMS
 
 DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as a private parameter of '
                            'the same name (e.g. ~adaptiveThreshConstant); defaults: OpenCV\'s, except %s'

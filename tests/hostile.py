@@ -74,8 +74,8 @@ def fuzz_corners(rng, now):
 
 
 def fuzz_layout(rng):
-    """A random MultiArrayLayout: none, the old sub-pixel one, or labels no decoder knows (finding 6:
-    random text)."""
+    """A random MultiArrayLayout: none, the old sub-pixel one, or labels no decoder knows (random
+    text)."""
     from std_msgs.msg import MultiArrayDimension, MultiArrayLayout
     kind = int(rng.integers(0, 4))
     if kind == 0:

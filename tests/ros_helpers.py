@@ -1,7 +1,7 @@
 """Helpers of the integration tests that publish to the nodes themselves."""
 import time
 
-#: The spec's worked example (tycho_transformer README): a calibration and one marker of tag 7.
+#: The original's worked example (tycho_transformer README): a calibration and one marker of tag 7.
 EXAMPLE_CALIBRATION = 'x_offset: -800.0\ny_offset: 600.0\nangular_offset: 0.1\nscale_factor: 0.002\n'
 EXAMPLE_MESSAGE = [7, 810, 590, 830, 591, 830, 611, 809, 610]
 

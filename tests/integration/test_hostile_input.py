@@ -1,11 +1,10 @@
 """Broken and hostile input on every topic the nodes read: after a fuzz of each node (images,
 positions, tag poses, calibrator input; over 10⁵ messages in all) every node still processes good
 input, no fused pose moved beyond FUSED_TOLERANCE, no track of an ID only the fuzz sent is published
-a forget_timeout later, and each node's log stays within its rate limit. Each finding of the review
-that asked for this (a width-0 image, future stamps, single ghost messages, odometry that is not a
-pose, a degenerate calibration board, unnormalised stamps and random layout labels) is reproduced with
-its exact input, and a publisher that accepts connections and never answers stands next to the
-fused pipeline."""
+a forget_timeout later, and each node's log stays within its rate limit. Each input that once broke a
+node (a width-0 image, future stamps, single ghost messages, odometry that is not a pose, a degenerate
+calibration board, unnormalised stamps and random layout labels) is sent again exactly, and a
+publisher that accepts connections and never answers stands next to the fused pipeline."""
 import math
 import os
 import time
@@ -86,7 +85,7 @@ def test_tracker_survives_hostile_images_and_noise_cannot_take_the_machine(ros, 
         recorder.wait_until(lambda m: any(list(f.data[2:3]) == [23] for f in m['/camera_0/tracker/positions_stamped']),
                             20, 'the tracker to find tag 23')
 
-    # Finding 1, exactly: this image ended the tracker's processing thread for good.
+    # Regression, exactly: this image once ended the tracker's processing thread for good.
     zero_width = Image(encoding='mono8', width=0, height=480, step=640, data=bytes(307200))
     zero_width.header.stamp = ros.Time.now()
     images.publish(zero_width)
@@ -144,7 +143,7 @@ def test_transformer_survives_fuzzed_positions(ros, launch, tmp_path):
     recorder.wait_until(lambda m: m['/camera_0/view'], 20, 'the transformer\'s view')
     started = time.time()
 
-    # Finding 6, exactly: a stamp of (2³² − 1, 2³² − 1) made every publish fail with a 100-line
+    # Regression, exactly: a stamp of (2³² − 1, 2³² − 1) made every publish fail with a 100-line
     # traceback; layouts with random labels each got a line of their own.
     exact = [UInt32MultiArray(data=[UINT32_MAX, UINT32_MAX] + EXAMPLE_MESSAGE) for _ in range(200)]
     rng = np.random.default_rng(6)
@@ -210,7 +209,7 @@ def test_calibrator_never_writes_a_bad_calibration(ros, launch, tmp_path):
     wait_for_subscribers(positions)
     started = time.time()
 
-    # Finding 5, exactly: the nine board tags with every corner at pixel 0 were calibrated into
+    # Regression, exactly: the nine board tags with every corner at pixel 0 were calibrated into
     # scale_factor .inf with a NaN residual, and overwrote the good file. Also: nine proper markers
     # all at one place (the fit's scale is infinite), and a mirrored board.
     secs = int(ros.get_time())
@@ -310,10 +309,10 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
     now = ros.Time.now()
     exact = []
     for stamp in (now + ros.Duration(DAY), ros.Time(YEAR_2100), raw_stamp(ros, now.secs, UINT32_MAX)):
-        exact.append(tag_poses_message(stamp, 'odom', [(0, 0.5, 0.5, 0.0)], covariance))     # finding 2
-    exact += [tag_poses_message(now, 'odom', [(j, 0.02 * j - 0.5, 0.3, 0.0)], covariance)  # finding 3
+        exact.append(tag_poses_message(stamp, 'odom', [(0, 0.5, 0.5, 0.0)], covariance))     # far future
+    exact += [tag_poses_message(now, 'odom', [(j, 0.02 * j - 0.5, 0.3, 0.0)], covariance)  # lone ghosts
               for j in range(5, 50)]
-    for frame_id, tag in (('odom', TagPose(1, 0.0, -0.5, float('nan'), covariance)),          # finding 4
+    for frame_id, tag in (('odom', TagPose(1, 0.0, -0.5, float('nan'), covariance)),          # not a pose
                           ('odom', TagPose(2, 0.8, -0.2, 0.0, [-1e-6, 0, 0, 0, -1e-6, 0, 0, 0, -1e-6])),
                           ('map', TagPose(3, -0.4, 0.2, 0.0, covariance))):
         bad = TagPoses()
@@ -404,20 +403,20 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
         now = ros.Time.from_sec(clock.now())
         pose = (0.1, 0.1, 0.0)
         sent = 0
-        # Finding 2, exactly (on the odometry topics the fusion used to read, and on its inputs now):
+        # Regression, exactly (on the odometry topics the fusion used to read, and on its inputs now):
         # robot 5 stamped a day ahead, in 2100, and with nanoseconds 2³² − 1.
         for stamp in (now + ros.Duration(DAY), ros.Time(YEAR_2100), raw_stamp(ros, now.secs, UINT32_MAX)):
             for i in range(3):
                 odoms[(i, 5)].publish(odometry(ros, stamp, 0.1, 0.1, 0.0, 1.0))
                 pubs[i].publish(tag_poses_message(stamp, 'odom', [(5,) + pose], [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]))
                 sent += 2
-        # Finding 3: a single plausible message for each unused ID; far poses of real robots.
+        # Regression: a single plausible message for each unused ID; far poses of real robots.
         for j in range(ROBOTS, 50):
             pubs[j % 3].publish(tag_poses_message(now, 'odom', [(j, 0.02 * j - 0.5, 0.3, 0.0)], [1e-6, 0, 0, 0, 1e-6,
                                                                                                0, 0, 0, 1e-6]))
             odoms[(j % 3, 45)].publish(odometry(ros, now, 0.2, 0.2, 0.0, 1.0))
             sent += 2
-        # Finding 4: odometry that is not a pose (NaN or zero quaternion, negative covariance, wrong
+        # Regression: odometry that is not a pose (NaN or zero quaternion, negative covariance, wrong
         # frame), and the same faults in tag poses.
         for k in range(100):
             stamp = ros.Time.from_sec(clock.now())

@@ -1,5 +1,5 @@
-"""The built-in fusion's maths and timing, from robot_localization's test vectors (spec
-robot-localization-ukf.md §9), where we follow it, and our documented departures where we do not."""
+"""The built-in fusion's maths and timing: robot_localization's behaviour on known inputs where we
+follow it, and our documented departures where we do not (docs/fusion.md)."""
 import math
 
 import numpy as np
@@ -27,7 +27,7 @@ CAM0, CAM1, CAM2 = 0, 1, 2
 
 
 def engine(**changes):
-    # The spec's test vectors move at 0.5 m/s: above the default max_speed, an e-puck's 0.2.
+    # These known inputs move at 0.5 m/s: above the default max_speed, an e-puck's 0.2.
     return FusionEngine(fusion_config(dict(UKF_TYCHO, **changes)), [7], max_speed=0.5)
 
 
@@ -142,7 +142,8 @@ def test_T1b_static_pose_one_output_per_tick_covariance_reflects_the_measurement
     for e in estimates(result):
         assert np.allclose(e.state[[X, Y, YAW]], [1, 2, 0.5], atol=1e-9)
     last = estimates(result)[-1]
-    # robot_localization publishes ≈ Q·Δt = 1.67e-3 here (its quirk Q1); a Kalman filter gives ≈ R.
+    # robot_localization publishes ≈ Q·Δt = 1.67e-3 here (its covariance after a correction); a Kalman
+    # filter gives ≈ R.
     assert 0.9e-6 < last.covariance[X, X] < 1.1e-6
     assert last.covariance[VX, VX] > 0.01      # unobserved, growing
 

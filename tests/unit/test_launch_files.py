@@ -61,7 +61,7 @@ def test_the_default_robot_localization_configuration_changes_what_its_comments_
     params, original = robot_localization_params(config, 4), ukf_keys()
     changed = {k: v for k, v in params.items() if original.get(k) != v and k != 'base_link_frame'}
     assert changed == {
-        # Every camera absolute: no dead reckoning from differences when camera 2 is lost (Q3 flip, NaN).
+        # Every camera absolute: no dead reckoning from differences when camera 2 is lost (yaw flip, NaN).
         'odom0_differential': False, 'odom1_differential': False,
         # Mahalanobis gates (none by default): a pose ~16 cm off the prediction is rejected.
         'odom0_pose_rejection_threshold': 5.0, 'odom1_pose_rejection_threshold': 5.0,
@@ -73,7 +73,7 @@ def test_the_default_robot_localization_configuration_changes_what_its_comments_
     assert not set(original) - set(params)
     text = open(os.path.join(LAUNCHERS, 'config', 'ukf_tycho_absolute.yaml')).read()
     assert text.count('# CHANGED') == 4
-    for reason in ('quirk Q3', 'pose trails the truth by the latency', 'Mahalanobis', 'drops'):
+    for reason in ('the yaw flip', 'pose trails the truth by the latency', 'Mahalanobis', 'drops'):
         assert reason in text
 
 

@@ -94,7 +94,7 @@ def test_transformer_calibration_of_a_camera_maps_pixels_to_the_arena():
         c, s = math.cos(origin[2]), math.sin(origin[2])
         world = np.array(origin[:2]) + np.array([[c, -s], [s, c]]) @ arena_xy
         u, v = cam.project([world[0], world[1], 0.14])
-        # The transformer's formula (spec §3.1).
+        # The transformer's formula (the original's).
         a = (-u - cal['x_offset']) * cal['scale_factor']
         b = (v - cal['y_offset']) * cal['scale_factor']
         theta = cal['angular_offset']

@@ -1,5 +1,5 @@
 """Robots walk without overlapping or leaving the area; scenarios put the right tags in place; the board
-is the spec's."""
+is the original's."""
 import math
 
 import numpy as np
@@ -62,15 +62,15 @@ def test_misread_tally_and_first_detection_delays():
     assert first_detection_delays(frames, published) == [3]
 
 
-def test_the_board_is_the_specs_written_out():
+def test_the_board_is_the_originals_written_out():
     """Independent of tycho_common.board's own formula (the simulator and the calibrator both use it, so a
-    wrong definition would pass everything else): spec §3.2, the nine tags written out, metres."""
+    wrong definition would pass everything else): the original's board, the nine tags written out, metres."""
     from tycho_common.board import board_tag_positions
     d = 0.15 / 2 ** 0.5
-    spec = {38: (0.0, 0.0), 17: (0.15, 0.0), 37: (d, d), 23: (0.0, 0.15), 31: (-d, d), 40: (-0.15, 0.0),
+    board = {38: (0.0, 0.0), 17: (0.15, 0.0), 37: (d, d), 23: (0.0, 0.15), 31: (-d, d), 40: (-0.15, 0.0),
             22: (-d, -d), 10: (0.0, -0.15), 45: (d, -d)}
     positions = board_tag_positions()
-    assert sorted(positions) == sorted(spec)
-    for tag, (x, y) in spec.items():
+    assert sorted(positions) == sorted(board)
+    for tag, (x, y) in board.items():
         assert positions[tag] == pytest.approx((x, y), abs=1e-12), tag
     assert CALIBRATION_TAG_IDS == (38, 17, 37, 23, 31, 40, 22, 10, 45) and GRID_DIM == 0.15

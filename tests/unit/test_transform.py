@@ -1,4 +1,4 @@
-"""The transformer's computation: the spec's worked example, and message validation."""
+"""The transformer's computation: the original's worked example (its README), and message validation."""
 import math
 
 import numpy as np

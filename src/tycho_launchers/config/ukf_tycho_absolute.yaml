@@ -1,7 +1,7 @@
 # robot_localization ukf_localization_node parameters of every tag's filter: the default of
 # multi_camera.launch fusion:=robot_localization (ukf_config:=.../ukf_tycho.yaml gives the original's).
 # Every key is the original's (ukf_tycho.yaml) except the ones marked CHANGED, each with what it
-# prevents; robot_localization's behaviour behind each reason: shared/spec/robot-localization-ukf.md.
+# prevents; robot_localization's behaviour behind each reason: docs/fusion.md.
 # The transformers also publish each camera's own measurement covariance (from its resolution) instead
 # of the original's fixed 1e-6, and publish a tag only once the camera has confirmed its ID (a new or
 # jumping ID: seen in 2 of 3 frames near one place): robot_localization starts a filter at the first
@@ -31,14 +31,14 @@ world_frame: odom
 
 # CHANGED: all three cameras absolute (the original fused cameras 0 and 1 differentially). With
 # differential inputs, losing camera 2 leaves the pose dead-reckoned from differences whose covariance
-# robot_localization scales by dt (spec §5): the yaw variance grows without a reference until the UKF's
-# circular mean flips it by π and the filter turns NaN (quirk Q3) — robots were thrown 0.94 m across the
+# robot_localization scales by dt: the yaw variance grows without a reference until the UKF's circular
+# mean flips it by π and the filter turns NaN (the yaw flip) — robots were thrown 0.94 m across the
 # arena in 30 s. Absolute poses from every camera keep x, y and yaw observed whichever camera sees the
 # tag, and a tag seen by cameras 0 or 1 alone starts at its real place (a differential start is at the
-# origin, spec T6).
+# origin).
 # CHANGED: odomN_pose_rejection_threshold 5 (default: none, DBL_MAX). The Mahalanobis distance of a pose
 # to the prediction, with robot_localization's own covariance (about Q·Δt, 3.3 cm and 2° at 45 images a
-# second, quirk Q1), must be below 5: a pose more than about 16 cm off is rejected (a misread that got
+# second: its covariance after a correction), must be below 5: a pose more than about 16 cm off is rejected (a misread that got
 # through, a robot's ID read on another robot), while the largest real difference — a late image fused
 # unpredicted, 0.4 s × 0.13 m/s = 5 cm — passes. A robot that really was moved is accepted again within
 # about a second, as the covariance grows with every rejected pose.

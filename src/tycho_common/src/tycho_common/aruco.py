@@ -9,7 +9,7 @@ import numpy as np
 
 DEFAULT_DICTIONARY = 'DICT_4X4_50'
 
-#: The original Tycho's five changes to OpenCV's detector defaults (spec §2.3); all other fields stay
+#: The original Tycho's five changes to OpenCV's detector defaults; all other fields stay
 #: at OpenCV's defaults.
 TYCHO_DETECTOR_PARAMETERS = {
     'adaptiveThreshWinSizeMax': 9,

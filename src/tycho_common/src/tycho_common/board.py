@@ -1,4 +1,4 @@
-"""The transformer calibration board (spec §3.2): nine tags, one at the centre, eight on a circle.
+"""The transformer calibration board (the original's): nine tags, one at the centre, eight on a circle.
 
 The board defines the arena frame: origin at the centre tag, +x towards tag 17, +y towards tag 23,
 z up. The eight outer tags sit `GRID_DIM` from the centre (diagonal ones too), anticlockwise every 45°

@@ -1,6 +1,6 @@
 """The built-in fusion's bookkeeping, without ROS: measurement gates, differential inputs, time
 stepping and which tags publish on a tick — robot_localization's rules for this configuration
-(spec robot-localization-ukf.md §2.4, §2.5, §5, §6, §7.2) over a FilterBank of every tag.
+(docs/fusion.md) over a FilterBank of every tag.
 
 Per tag, as robot_localization does per node: measurements wait in a queue until the tick at or after
 their stamp; each one predicts the filter from its time T_f to the stamp (none if the stamp is not
@@ -47,8 +47,8 @@ from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterB
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
 RESTART_GAP = 0.5          # s: the most time between two of them (a camera's stream, not stray input)
-# Rejection of impossible measurements (a misread tag ID puts a tag on another robot); the spec's
-# test vectors (a 0.5 m/s motion) need max_speed 0.5.
+# Rejection of impossible measurements (a misread tag ID puts a tag on another robot); the unit tests'
+# known inputs (a 0.5 m/s motion) need max_speed 0.5.
 JUMP_DISTANCE = 0.05       # m
 MAX_SPEED = 0.2            # m/s (an e-puck's top speed is 0.13)
 MAX_TURN_RATE = 10.0       # rad/s

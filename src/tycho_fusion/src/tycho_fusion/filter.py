@@ -3,7 +3,7 @@
 The state of each tag is robot_localization's 15-dimensional state restricted to the plane, which is
 all two_d_mode leaves free: x, y, yaw (world frame), vx, vy, vyaw and ax, ay (body frame). z, roll,
 pitch and their rates are 0 by construction (robot_localization pins them with 2-D measurements of
-variance 1e-6). The motion model is robot_localization's (spec robot-localization-ukf.md §2.1) in 2-D:
+variance 1e-6). The motion model is robot_localization's (docs/fusion.md) in 2-D:
 
     x += (cos ψ vx − sin ψ vy) Δt + ½ (cos ψ ax − sin ψ ay) Δt²
     y += (sin ψ vx + cos ψ vy) Δt + ½ (sin ψ ax + cos ψ ay) Δt²
@@ -13,8 +13,9 @@ with process noise Q·Δt. With alpha = 0.001 the UKF's sigma points sit within 
 deviation of the mean, so its unscented transform is the first-order linearisation: this filter is
 the extended Kalman filter of the same model. It departs from robot_localization where that fails:
 the update uses the full K (P_zz + R) Kᵀ (Joseph form), so the covariance reflects the measurements
-(quirks Q1, Q2); the mean yaw is propagated, never averaged on the circle, so it cannot flip by π
-however large its variance (Q3); covariances stay symmetric positive definite (Q4).
+(robot_localization's stays near Q·Δt); the mean yaw is propagated, never averaged on the circle, so
+it cannot flip by π however large its variance (robot_localization's yaw flip); covariances stay
+symmetric positive definite.
 
 Everything is vectorised over tags: `rows` selects the tags a call works on.
 """

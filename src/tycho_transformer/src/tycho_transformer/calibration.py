@@ -1,5 +1,5 @@
 """Transformer calibration maths: the board seen by a camera → x_offset, y_offset, angular_offset,
-scale_factor (spec §3.2, with its weaknesses fixed).
+scale_factor (the original's method, with its weaknesses fixed).
 
 Per qualifying frame (all nine board tags present, each once; other tags may be in view), the nine
 tag centres in the x-negated image frame q_k are fitted to the ideal board p_k by a least-squares

@@ -1,4 +1,4 @@
-"""What the transformer computes: tag poses in the arena frame from pixel corners (spec §3.1).
+"""What the transformer computes: tag poses in the arena frame from pixel corners (the original's formula).
 
 Per corner (u, v): flip x (u' = −u, a rotation of π about the camera's y axis, so that z points up
 like the arena's), translate by the calibration offsets, scale to metres, rotate by −angular_offset.

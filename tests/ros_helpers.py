@@ -6,6 +6,28 @@ EXAMPLE_CALIBRATION = 'x_offset: -800.0\ny_offset: 600.0\nangular_offset: 0.1\ns
 EXAMPLE_MESSAGE = [7, 810, 590, 830, 591, 830, 611, 809, 610]
 
 
+def wait_for(condition, timeout, what):
+    """Until condition() holds (AssertionError naming `what` after `timeout` wall seconds)."""
+    deadline = time.time() + timeout
+    while not condition():
+        assert time.time() < deadline, 'timed out after %g s waiting for %s' % (timeout, what)
+        time.sleep(0.05)
+
+
+def wait_for_log(path, text, timeout, start=0):
+    """Until a line of the launch log `path` (from line `start` on) holds `text`."""
+    wait_for(lambda: any(text in line for line in log_lines(path, start)), timeout, 'a log line with %r' % text)
+
+
+def publish_until(publisher, make, condition, timeout, what, period=0.1):
+    """Publishes make() every `period` wall seconds (a camera's pace) until condition() holds."""
+    deadline = time.time() + timeout
+    while not condition():
+        assert time.time() < deadline, 'timed out after %g s waiting for %s' % (timeout, what)
+        publisher.publish(make())
+        time.sleep(period)
+
+
 def wait_for_subscribers(publisher, timeout=30.0):
     deadline = time.time() + timeout
     while publisher.get_num_connections() == 0:
@@ -111,8 +133,16 @@ class VirtualDisplay(object):
         self.process = subprocess.Popen(['Xvfb', self.name, '-screen', '0', '1920x1080x24', '+extension', 'GLX',
                                          '-nolisten', 'tcp'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                         start_new_session=True)
-        time.sleep(1.0)
+        wait_for(self._answers, 30, 'the X server %s' % self.name)
         return self
+
+    def _answers(self):
+        import subprocess
+        try:
+            self.run('xdotool', 'getdisplaygeometry')
+            return True
+        except (subprocess.CalledProcessError, subprocess.TimeoutExpired):
+            return False
 
     def env(self):
         import os

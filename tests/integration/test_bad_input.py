@@ -1,7 +1,6 @@
 """Malformed positions_stamped messages and unconvertible images leave the tracker and transformer
 alive and publishing correctly afterwards."""
 import os
-import time
 
 import numpy as np
 import pytest
@@ -9,7 +8,8 @@ import pytest
 from tycho_common.probe import TopicRecorder
 from tycho_common import aruco
 from tycho_common.positions import frame_of_message
-from ros_helpers import EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, image_message, wait_for_subscribers
+from ros_helpers import (EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, image_message, log_lines, publish_until, wait_for,
+                         wait_for_log, wait_for_subscribers)
 
 pytestmark = pytest.mark.integration
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -29,7 +29,7 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
     wait_for_subscribers(positions)
     wait_for_subscribers(images)
-    time.sleep(1.0)
+    recorder.wait_connected(30)
 
     # The transformer: wrong lengths, an ID outside the dictionary, a foreign layout; then a good message.
     now = ros.Time.now()
@@ -54,18 +54,21 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     recorder.clear()
     grey = np.full((120, 160), 255, np.uint8)
     grey[20:100, 40:120] = aruco.marker_image(aruco.get_dictionary('DICT_4X4_50'), 23, 80)
-    # Spaced out: the tracker only works on the newest image (and logs the first error of 10 s).
-    for bad in (image_message(ros, 'no_such_encoding', grey),
-                image_message(ros, '32FC1', np.zeros((120, 160), np.float32)),
-                image_message(ros, 'bgr8', np.zeros((120, 160, 3), np.uint8), data=b'\0' * 100)):
+    # One at a time, each said before the next goes (rospy keeps only the newest of a burst); the float
+    # image's line is held back: its kind (encoding) was said less than 10 s before.
+    for bad, said in ((image_message(ros, 'no_such_encoding', grey), "skipped a 'no_such_encoding' image"),
+                      (image_message(ros, '32FC1', np.zeros((120, 160), np.float32)), None),
+                      (image_message(ros, 'bgr8', np.zeros((120, 160, 3), np.uint8), data=b'\0' * 100),
+                       'data must hold step × height = 57600 bytes')):
         images.publish(bad)
-        time.sleep(0.5)
-    for _ in range(3):
-        images.publish(image_message(ros, 'mono8', grey))
-        time.sleep(0.3)
-    recorder.wait_until(lambda m: m['/camera_0/tracker/positions_stamped'] and
-                        m['/camera_0/tracker/marker_corners'], 20, 'the tracker output')
+        if said:
+            wait_for_log(process.log_path, said, 20)
+    publish_until(images, lambda: image_message(ros, 'mono8', grey),
+                  lambda: recorder.get('/camera_0/tracker/positions_stamped') and
+                  recorder.get('/camera_0/tracker/marker_corners'), 20, 'the tracker output')
     recorded = recorder.stop()
+    positions.unregister()
+    images.unregister()
     frame = recorded['/camera_0/tracker/positions_stamped'][-1]
     assert list(frame.data[2:3]) == [23] and len(frame.data) == 11
     # The marker's outer edges lie between pixels 39 | 40, 119 | 120 (x) and 19 | 20, 99 | 100 (y).
@@ -83,12 +86,9 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
 def test_missing_calibration_is_one_fatal_line_naming_file_and_command(ros, launch, tmp_path):
     process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
     expected = str(tmp_path / 'camera_0_transformer.yaml')
-    deadline = time.time() + 30
-    while time.time() < deadline:
-        log = open(process.log_path).read()
-        if 'transformer-2] process has died' in log or 'transformer-2] process has finished' in log:
-            break
-        time.sleep(0.3)
+    wait_for(lambda: any('transformer-2] process has ' + end in line for line in log_lines(process.log_path)
+                         for end in ('died', 'finished')), 30, 'the transformer to exit')
+    log = open(process.log_path).read()
     fatal = [line for line in log.splitlines() if '[FATAL]' in line]
     assert len(fatal) == 1, log
     assert expected in fatal[0] and 'transformer_calibration.launch' in fatal[0]

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from conftest import WORKSPACE
-from ros_helpers import VirtualDisplay
+from ros_helpers import VirtualDisplay, wait_for, wait_for_log
 
 pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('xdotool'), reason='needs Xvfb, xdotool')]
@@ -43,14 +43,35 @@ def window_of(display, camera, timeout=60.0):
 
 
 def click(display, window, x, y, button=1):
-    display.run('xdotool', 'mousemove', '--window', window, str(x), str(y), 'click', str(button))
-    time.sleep(0.3)
+    """Moves the pointer there (waiting until it is) and clicks: X delivers events in order, so the
+    window handles them one after the other."""
+    display.run('xdotool', 'mousemove', '--window', window, '--sync', str(x), str(y), 'click', str(button))
 
 
 def key(display, window, name):
-    display.run('xdotool', 'windowfocus', window)
+    display.run('xdotool', 'windowfocus', '--sync', window)
     display.run('xdotool', 'key', name)
-    time.sleep(0.3)
+
+
+def line_pixels(shot):
+    return np.all(np.abs(shot.astype(int) - LINE_BGR) <= 40, axis=2)
+
+
+def polygon_drawn(shot):
+    """Whether the window's image shows the first camera's polygon: its edges in the line colour,
+    between the clicked vertices."""
+    line = line_pixels(shot)
+    (x0, y0), (x1, y1) = CLICKS[0][0], CLICKS[0][1]
+    on_edge = [line[int(round(y0 + (y1 - y0) * t)) - 2:int(round(y0 + (y1 - y0) * t)) + 3,
+                    int(round(x0 + (x1 - x0) * t)) - 2:int(round(x0 + (x1 - x0) * t)) + 3].any()
+               for t in np.linspace(0.2, 0.8, 7)]
+    return all(on_edge) and line.sum() > 500
+
+
+def image_changed(before, after):
+    """Whether the image moved between two shots, away from the drawing (robots moving: it is live)."""
+    changed = np.abs(before.astype(int) - after.astype(int)).max(axis=2) > 30
+    return changed[~line_pixels(before)].sum() > 20
 
 
 def calibration(launch, display, tmp_path):
@@ -72,13 +93,19 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
             window, wx, wy, width, height = windows[0]
             for x, y in CLICKS[0]:
                 click(display, window, x, y)
+            # Screenshots until the polygon is drawn, then until the live image has changed.
             shots = []
-            for k in range(2):
-                shot = os.path.join(artefacts, 'cropper_window_%d.png' % k)
+            shot = os.path.join(artefacts, 'cropper_window_shot.png')
+
+            def window_shot():
                 display.screenshot(shot)
                 shots.append(cv2.imread(shot)[wy:wy + SHOWN[1], wx:wx + SHOWN[0]])
-                time.sleep(1.5)
-            cv2.imwrite(os.path.join(artefacts, 'cropper_window.png'), shots[0])
+                return shots[-1]
+            wait_for(lambda: polygon_drawn(window_shot()), 30, 'the polygon drawn')
+            drawn = shots[-1]
+            wait_for(lambda: image_changed(drawn, window_shot()), 30, 'the image to change')
+            shots = [drawn, shots[-1]]
+            cv2.imwrite(os.path.join(artefacts, 'cropper_window.png'), drawn)
             click(display, window, 5, 5, button=3)
 
             window = windows[1][0]
@@ -91,7 +118,7 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
             for x, y in CLICKS[2][:2]:
                 click(display, window, x, y)
             click(display, window, 5, 5, button=3)          # two vertices: says why, stays open
-            time.sleep(1.0)
+            wait_for_log(process.log_path, 'camera_2: cannot close: a polygon needs at least 3 vertices', 30)
             assert display.run('xdotool', 'search', '--name', 'Tycho cropper: camera_2 ').split() == [window]
             assert process.poll() is None
             for x, y in CLICKS[2][2:]:
@@ -117,18 +144,10 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
         assert (path.read_bytes(), path.stat().st_mtime_ns) == (written[i], stamps[i])
         assert 'camera_%d: cancelled' % i in cancelled
 
-    # The polygon is drawn on the image: its edges in the line colour, between the clicked vertices.
-    shot = shots[0]
-    line = np.all(np.abs(shot.astype(int) - LINE_BGR) <= 40, axis=2)
-    (x0, y0), (x1, y1) = CLICKS[0][0], CLICKS[0][1]
-    on_edge = [line[int(round(y0 + (y1 - y0) * t)) - 2:int(round(y0 + (y1 - y0) * t)) + 3,
-                    int(round(x0 + (x1 - x0) * t)) - 2:int(round(x0 + (x1 - x0) * t)) + 3].any()
-               for t in np.linspace(0.2, 0.8, 7)]
-    assert all(on_edge), on_edge
-    assert line.sum() > 500
+    # The polygon is drawn on the image: its edges in the line colour, between the clicked vertices …
+    assert polygon_drawn(shots[0])
     # … and the image is live: the robots moved between the two screenshots (away from the drawing).
-    changed = np.abs(shots[0].astype(int) - shots[1].astype(int)).max(axis=2) > 30
-    assert changed[~line].sum() > 20, 'the window shows a frozen image'
+    assert image_changed(shots[0], shots[1]), 'the window shows a frozen image'
 
     for i in range(3):
         vertices = yaml.safe_load(written[i].decode())

@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 
+from ros_helpers import wait_for
 from tycho_common.probe import TopicRecorder
 
 pytestmark = pytest.mark.integration
@@ -29,13 +30,6 @@ def estimates(stamp, count=2):
         A = rng.normal(size=(8, 8))
         out.append(Estimate(tag, stamp, rng.normal(size=8), A @ A.T, False))
     return out
-
-
-def wait_for(condition, timeout, what):
-    deadline = time.time() + timeout
-    while not condition():
-        assert time.time() < deadline, 'timed out after %g s waiting for %s' % (timeout, what)
-        time.sleep(0.05)
 
 
 def test_fast_path_messages_are_what_rospy_subscribers_receive(ros):
@@ -106,7 +100,7 @@ def test_subscribers_that_stop_reading_block_nobody_and_receive_again(ros, rosco
         while ticks < 3000 or (output.odometry[3].cut == 0 and ticks < 60000):
             output.publish(estimates(2000.0 + ticks / 30.0))
             ticks += 1
-            time.sleep(max(0.0, start + ticks / 500.0 - time.time()))
+            time.sleep(max(0.0, start + ticks / 500.0 - time.time()))   # 500 ticks a second, on wall time
         took = time.time() - start
         publisher = output.odometry[3]
         print('%d ticks with two subscribers of tag 3 not reading: %.2f s; %d messages missed, %d cut short'

@@ -32,16 +32,23 @@ def levels(recorded, node_suffix, hardware_id):
             if name.split(':')[0].endswith(node_suffix.lstrip('/')) and hw == hardware_id]
 
 
-def read_terminal(command, env, seconds):
-    """What `command` writes to a pseudo-terminal within `seconds`."""
+def screen_lines(output):
+    """The non-empty lines a terminal program wrote, its screen clears taken as line breaks."""
+    text = output.decode('utf-8', 'replace').replace('\x1b[H\x1b[2J', '\n')
+    return [line for line in text.splitlines() if line.strip()]
+
+
+def read_terminal(command, env, done, timeout):
+    """The lines `command` writes to a pseudo-terminal (as over ssh) until done(lines) holds; the lines
+    so far, whether or not it came to hold within `timeout` s."""
+    import select
     master, slave = pty.openpty()
     process = subprocess.Popen(command, stdin=slave, stdout=slave, stderr=slave, env=env, start_new_session=True)
     os.close(slave)
-    output, deadline = b'', time.time() + seconds
+    output, deadline = b'', time.time() + timeout
     try:
-        while time.time() < deadline:
+        while time.time() < deadline and not done(screen_lines(output)):
             try:
-                import select
                 if select.select([master], [], [], 0.2)[0]:
                     output += os.read(master, 65536)
             except OSError:
@@ -50,7 +57,7 @@ def read_terminal(command, env, seconds):
         process.terminate()
         process.wait(10)
         os.close(master)
-    return output.decode('utf-8', 'replace')
+    return screen_lines(output)
 
 
 def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
@@ -68,12 +75,13 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     try:
         recorder.wait_until(lambda m: any(levels(m['/diagnostics'], '/fusion', 'fusion')), 120, 'fusion diagnostics')
         # The status view, in a pseudo-terminal as over ssh.
-        text = read_terminal(['rosrun', 'tycho_monitor', 'status'], launch.env, 8.0)
-        lines = [line for line in text.replace('\x1b[H\x1b[2J', '\n').splitlines() if line.strip()]
+        def all_ok(lines):
+            return (all(any(line.startswith(camera + '  OK') for line in lines)
+                        for camera in ('camera_0', 'camera_1', 'camera_2'))
+                    and any(line.startswith('robots') and '%d tracked' % ROBOTS in line for line in lines))
+        lines = read_terminal(['rosrun', 'tycho_monitor', 'status'], launch.env, all_ok, 60.0)
         print('\n'.join(lines[-5:]))
-        for camera in ('camera_0', 'camera_1', 'camera_2'):
-            assert any(line.startswith(camera + '  OK') for line in lines), camera
-        assert any(line.startswith('robots') and '%d tracked' % ROBOTS in line for line in lines)
+        assert all_ok(lines)
         markers = TopicRecorder(ros, {'/tycho/markers': MarkerArray},
                                 keep=lambda m: (clock.now(), [mk.text for mk in m.markers if mk.ns == 'labels']))
         clock.wait_until(56.0, timeout=150)
@@ -106,31 +114,10 @@ def hue_near(pixels_bgr, hue, tolerance=0.06):
     return (distance < tolerance) & (hsv[:, 1] > 0.4) & (hsv[:, 2] > 0.3)
 
 
-@pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('rviz'), reason='needs Xvfb and rviz')
-def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calibration_dir):
-    import cv2
-    from nav_msgs.msg import Odometry
+def rviz_scene(image, where):
+    """(heights of the bands of camera image in RViz's left dock, for each robot the pixels of its
+    colour around where it is) in a screenshot of RViz with the shipped config; `where`: {tag: (x, y)}."""
     from tycho_monitor.scene import robot_colour
-    artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
-    os.makedirs(artefacts, exist_ok=True)
-    shot = os.path.join(artefacts, 'rviz.png')
-    with VirtualDisplay() as display:
-        try:
-            fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
-                                  keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
-            launch.env['DISPLAY'] = display.name
-            launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
-                         last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true',
-                         **SLOW)
-            fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
-            time.sleep(15.0)                       # RViz up, images and markers drawn
-            display.screenshot(shot)
-            where = {j: msgs[-1] for j, msgs in enumerate(fused.stop().values())}
-        finally:
-            launch.env.pop('DISPLAY', None)
-            launch.stop_all()
-    image = cv2.imread(shot)
-    assert image is not None and image.shape[:2] == (1080, 1920)
     # The three image panels (RViz docks them on the left): bands of camera image, mostly mid grey
     # (the floor), not RViz's white and black "No Image".
     left = image[60:700, 5:330].astype(int)
@@ -143,19 +130,57 @@ def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calib
         elif not filled and start is not None:
             bands.append(y - start)
             start = None
-    print('image bands (rows of camera image) in the left dock: %s' % bands)
-    assert sum(1 for height in bands if height >= 30) >= 3
     # The 3D view: its background (48, 48, 48) spans the render panel; top-down, 220 px per metre.
     # (The camera images have pixels of that grey too: the panel is where most of a row or column is.)
     background = np.all(image == 48, axis=2)
     xs, ys = np.nonzero(background.mean(axis=0) > 0.5)[0], np.nonzero(background.mean(axis=1) > 0.5)[0]
+    if not len(xs) or not len(ys):
+        return bands, [0] * len(where)
     cx, cy = (xs.min() + xs.max()) / 2.0, (ys.min() + ys.max()) / 2.0
-    print('3D view: columns %d…%d, rows %d…%d' % (xs.min(), xs.max(), ys.min(), ys.max()))
     found = []
     for j, (x, y) in where.items():
         u, v = int(round(cx + 220 * x)), int(round(cy - 220 * y))
         patch = image[max(0, v - 14):v + 15, max(0, u - 14):u + 15].reshape(-1, 3)
         hue = colorsys.rgb_to_hsv(robot_colour(j).r, robot_colour(j).g, robot_colour(j).b)[0]
         found.append(int(hue_near(patch, hue).sum()))
+    return bands, found
+
+
+def scene_complete(bands, found):
+    return sum(1 for height in bands if height >= 30) >= 3 and sum(count >= 20 for count in found) >= ROBOTS - 1
+
+
+@pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('rviz'), reason='needs Xvfb and rviz')
+def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calibration_dir):
+    import cv2
+    from nav_msgs.msg import Odometry
+    artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
+    os.makedirs(artefacts, exist_ok=True)
+    shot = os.path.join(artefacts, 'rviz.png')
+    with VirtualDisplay() as display:
+        try:
+            fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
+                                  keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
+            launch.env['DISPLAY'] = display.name
+            launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+                         last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true',
+                         **SLOW)
+            fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
+            # Screenshots until RViz shows the images and every robot where the fusion last put it.
+            deadline = time.time() + 120
+            while True:
+                where = {j: msgs[-1] for j, msgs in enumerate(fused.snapshot().values())}
+                display.screenshot(shot)
+                image = cv2.imread(shot)
+                bands, found = rviz_scene(image, where)
+                if scene_complete(bands, found) or time.time() > deadline:
+                    break
+            fused.stop()
+        finally:
+            launch.env.pop('DISPLAY', None)
+            launch.stop_all()
+    assert image is not None and image.shape[:2] == (1080, 1920)
+    print('image bands (rows of camera image) in the left dock: %s' % bands)
     print('pixels of each robot\'s colour around its projected pose: %s (screenshot %s)' % (found, shot))
+    assert sum(1 for height in bands if height >= 30) >= 3
     assert sum(count >= 20 for count in found) >= ROBOTS - 1

@@ -18,7 +18,7 @@ from hostile import (DAY, UINT32_MAX, YEAR_2100, SilentPublisher, fuzz_corners, 
                      fuzz_positions_data,
                      fuzz_tag_poses)
 from ros_helpers import (EXAMPLE_CALIBRATION, EXAMPLE_MESSAGE, cpu_seconds, image_message, log_lines, node_pid,
-                         wait_for_subscribers)
+                         publish_until, wait_for, wait_for_log, wait_for_subscribers)
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_sim.evaluation import TruthTrack, fused_errors
 from tycho_common import aruco
@@ -56,7 +56,7 @@ def published_at(publisher, messages, rate):
         count += 1
         ahead = start + count / rate - time.time()
         if ahead > 0:
-            time.sleep(ahead)
+            time.sleep(ahead)                                     # the rate, on wall time
     return count
 
 
@@ -74,22 +74,20 @@ def test_tracker_survives_hostile_images_and_noise_cannot_take_the_machine(ros, 
     recorder = TopicRecorder(ros, {'/camera_0/tracker/positions_stamped': UInt32MultiArray})
     images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
     wait_for_subscribers(images)
-    time.sleep(1.0)
+    recorder.wait_connected(30)
     started = time.time()
 
     def tracks_tag_23():
         recorder.clear()
-        for _ in range(3):
-            images.publish(marker_image_message(ros))
-            time.sleep(0.3)
-        recorder.wait_until(lambda m: any(list(f.data[2:3]) == [23] for f in m['/camera_0/tracker/positions_stamped']),
-                            20, 'the tracker to find tag 23')
+        publish_until(images, lambda: marker_image_message(ros),
+                      lambda: any(list(f.data[2:3]) == [23] for f in recorder.get('/camera_0/tracker/positions_stamped')),
+                      20, 'the tracker to find tag 23')
 
     # Regression, exactly: this image once ended the tracker's processing thread for good.
     zero_width = Image(encoding='mono8', width=0, height=480, step=640, data=bytes(307200))
     zero_width.header.stamp = ros.Time.now()
     images.publish(zero_width)
-    time.sleep(0.5)
+    wait_for_log(process.log_path, 'width and height must be 1', 20)
     tracks_tag_23()
 
     # Fuzz: broken shapes, encodings and stamps, and full frames of noise.
@@ -99,7 +97,7 @@ def test_tracker_survives_hostile_images_and_noise_cannot_take_the_machine(ros, 
         msg = fuzz_image(rng, ros.get_time())
         images.publish(msg)
         sent += 1
-        time.sleep(1 / 15.0 if msg.width == 1620 else 0.005)
+        time.sleep(1 / 15.0 if msg.width == 1620 else 0.005)    # paces the fuzz (wall time): frames at 15 fps
     tracks_tag_23()
 
     # Noise only, at the camera rate: the tracker takes at most ~max_cpu_share (0.8) of one core, plus
@@ -111,7 +109,7 @@ def test_tracker_survives_hostile_images_and_noise_cannot_take_the_machine(ros, 
     for k in range(120):
         noise.header.stamp = ros.Time.now()
         images.publish(noise)
-        time.sleep(max(0.0, start + (k + 1) / 15.0 - time.time()))
+        time.sleep(max(0.0, start + (k + 1) / 15.0 - time.time()))   # a camera's 15 fps, on wall time
     share = (cpu_seconds(pid) - before) / (time.time() - start)
     processed = len(recorder.get('/camera_0/tracker/positions_stamped'))
     print('noise frames at 15 fps: tracker CPU %.0f %% of one core, %d of 120 processed' % (share * 100, processed))
@@ -152,26 +150,28 @@ def test_transformer_survives_fuzzed_positions(ros, launch, tmp_path):
                                data=[int(ros.get_time()), 0] + EXAMPLE_MESSAGE) for _ in range(2000)]
     sent = published_at(positions, exact, 3000)
     sent += published_at(positions, (fuzz_positions(rng, ros.get_time()) for _ in range(40000)), 3000)
-    time.sleep(2.0)
-    during = recorder.snapshot()
     fuzz_end = ros.get_time()
 
+    # A good message after the fuzz: once its frame is out, so is every frame before it (one connection).
     good = ros.Time.now()
     positions.publish(UInt32MultiArray(data=[good.secs, good.nsecs] + EXAMPLE_MESSAGE))
-    recorder.wait_until(lambda m: any(o.header.stamp == good for o in m['/camera_0/epuck_7/odom']), 20,
+    recorder.wait_until(lambda m: any(f.header.stamp == good for f in m['/camera_0/tag_poses']) and
+                        any(o.header.stamp == good for o in m['/camera_0/epuck_7/odom']), 20,
                         'the transformer to process a good message after the fuzz')
+    during = recorder.snapshot()
     odom = [o for o in recorder.get('/camera_0/epuck_7/odom') if o.header.stamp == good][0]
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
 
     # What the fuzz got through is plausible: finite, inside the camera's view, stamped near the clock.
     view = [(p.x, p.y) for p in during['/camera_0/view'][-1].polygon.points]
-    poses = [m for j in range(50) for m in during['/camera_0/epuck_%d/odom' % j]]
+    fuzzed = [f for f in during['/camera_0/tag_poses'] if f.header.stamp != good]
+    poses = [(f.header.stamp.to_sec(), tag) for f in fuzzed for tag in f.tags]
     assert poses, 'no fuzzed marker was plausible enough to pass: the fuzz misses a case'
-    xy = np.array([(m.pose.pose.position.x, m.pose.pose.position.y) for m in poses])
+    xy = np.array([(tag.x, tag.y) for _, tag in poses])
     assert inside_convex(xy, view, 1e-6).all()
-    assert all(math.isfinite(m.pose.pose.orientation.z) for m in poses)
-    assert all(started - 5.5 <= m.header.stamp.to_sec() <= fuzz_end + 0.5 for m in poses)
-    assert all(len(f.tags) <= 12 for f in during['/camera_0/tag_poses'])
+    assert all(math.isfinite(tag.yaw) for _, tag in poses)
+    assert all(started - 5.5 <= stamp <= fuzz_end + 0.5 for stamp, _ in poses)
+    assert all(len(f.tags) <= 12 for f in fuzzed)
 
     assert process.poll() is None
     lines = [line for line in log_lines(process.log_path) if 'transformer' in line or 'Traceback' in line]
@@ -230,15 +230,13 @@ def test_calibrator_never_writes_a_bad_calibration(ros, launch, tmp_path):
             data[2:2 + 81:9] = board_data(0)[2::9]
         return UInt32MultiArray(data=data)
     sent += published_at(positions, (fuzz(k) for k in range(20000)), 3000)
-    time.sleep(2.0)
+    # (Had any of it been taken for the board, the file written from the good frames below would be off.)
     assert process.poll() is None and output.read_text() == previous
     assert alive.get('/camera_0/alive')[-1].data is True
 
     # Good frames of the board: calibrated, written, done.
     sent += published_at(positions, (UInt32MultiArray(data=board_data(int(ros.get_time()))) for _ in range(10)), 15)
-    deadline = time.time() + 30
-    while output.read_text() == previous and time.time() < deadline:
-        time.sleep(0.2)
+    wait_for(lambda: output.read_text() != previous, 30, 'the calibration file')
     fitted = yaml.safe_load(output.read_text())
     assert fitted['x_offset'] == pytest.approx(-800.0, abs=0.5) and fitted['y_offset'] == pytest.approx(600.0, abs=0.5)
     assert fitted['angular_offset'] == pytest.approx(0.1, abs=0.005)
@@ -300,7 +298,7 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
                 frames[int(rng.integers(0, 3))].publish(fuzz_tag_poses(rng, time.time()))
                 sent += 1
             k += 1
-            time.sleep(max(0.0, start + k / 15.0 - time.time()))
+            time.sleep(max(0.0, start + k / 15.0 - time.time()))   # the cameras' 15 fps, on wall time
         return sent
 
     run(3.0, 0)
@@ -336,6 +334,7 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         # this process, competing for the same cores) may slow it, but no robot may go quiet for as long
         # as a consumer takes it for lost.
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
+        print('robot %d: %.1f outputs a second during the attack' % (j, len(during) / (attack_end - attack_start - 2)))
         assert len(during) >= 15 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
         assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
@@ -432,7 +431,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
                             TagPose(7, 0.0, 0.0, 0.0, [-1e-6, 0, 0, 0, -1e-6, 0, 0, 0, -1e-6])]
                 pubs[i].publish(bad)
                 sent += 5
-            time.sleep(0.01)
+            time.sleep(0.01)                                        # paces the attack (wall time)
         # Fuzz on every fusion input and every transformer input.
         rng = np.random.default_rng(4)
         for k in range(40000):
@@ -442,7 +441,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
                 pubs[k % 3].publish(fuzz_tag_poses(rng, clock.now()))
             sent += 1
             if k % 100 == 99:
-                time.sleep(max(0.0, wall_start + k / 1500.0 - time.time()))
+                time.sleep(max(0.0, wall_start + k / 1500.0 - time.time()))   # 1 500 a second, on wall time
         attack_end = clock.now()
         clock.wait_until(attack_end + FORGET_TIMEOUT + 2.0, timeout=(FORGET_TIMEOUT + 2.0) / ATTACK_SPEED * 4)
         end = clock.now()

@@ -2,7 +2,6 @@
 accuracy against ground truth."""
 import math
 import os
-import time
 
 import pytest
 import yaml
@@ -52,7 +51,9 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
                         'the three trackers')
     recorder.wait_connected(30)
     recorder.clear()
-    time.sleep(20.0)
+    # 20 s of frames from every camera (slower on a slower machine: the simulator then renders slower).
+    recorder.wait_until(lambda m: all(len(m['/%s/tracker/marker_corners' % c]) >= 300 for c in CAMERAS), 180,
+                        '300 frames from every tracker')
     recorded = recorder.stop()
 
     truths = truth_by_stamp({j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)})

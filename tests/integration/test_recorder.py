@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG
-from ros_helpers import wait_for_subscribers
+from ros_helpers import wait_for, wait_for_log, wait_for_subscribers
 from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration
@@ -79,7 +79,7 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
         status.publish(String('Stopped'))
         stopped = wait_state(states, 'idle', 60)
         status.publish(String('Stopped'))          # while idle: nothing changes, and it says so
-        time.sleep(1.0)
+        wait_for_log(process.log_path, 'nothing is recording; nothing changed', 30)
     finally:
         clock.stop()
     assert [m.state for m in states.get('/recorder/state')][-3:] == ['recording', 'stopping', 'idle']
@@ -127,8 +127,9 @@ def test_a_bag_left_active_is_reindexed(ros, tmp_path):
     for k in range(60):                            # 14 MB: chunks of 768 KB written to the file
         frame.header.stamp = ros.Time.now()
         publisher.publish(frame)
-        time.sleep(0.02)
-    time.sleep(1.0)
+        time.sleep(0.02)                           # 50 frames a second, on wall time
+    # Killed once 40 frames' worth of chunks are in the file.
+    wait_for(lambda: os.path.getsize(path + '.active') >= 40 * 320 * 240 * 3, 30, 'the recorder to write')
     recorder.kill()                                # no chance to close the bag
     recorder.wait()
     assert os.path.exists(path + '.active') and not os.path.exists(path)

@@ -1,7 +1,6 @@
 """The simulator node under roslaunch: six topics at 15 Hz, the right images and camera_info, and
 ground truth for every robot."""
 import os
-import time
 
 import numpy as np
 import pytest
@@ -24,10 +23,12 @@ def test_sim_publishes_cameras_and_ground_truth(ros, launch):
     for j in range(8):
         topics['/sim/epuck_%d/ground_truth' % j] = Odometry
     recorder = TopicRecorder(ros, topics, keep=lambda m: image_summary(m) if isinstance(m, Image) else m)
-    launch.start('tycho_launchers', 'sim_arena.launch', robot_count=8, seed=5)
+    # On simulated time: the stamps say 15 Hz whatever this machine's speed.
+    launch.start('tycho_launchers', 'sim_arena.launch', robot_count=8, seed=5, use_sim_time='true',
+                 real_time_factor=0.5)
     recorder.wait_for_all(timeout=60)
     recorder.clear()
-    time.sleep(6.0)
+    recorder.wait_until(lambda m: all(len(v) >= 90 for v in m.values()), 120, '90 messages on every topic')
     recorded = recorder.stop()
 
     for topic in topics:

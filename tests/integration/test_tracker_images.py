@@ -7,13 +7,13 @@ import io
 import os
 import subprocess
 import threading
-import time
 
 import numpy as np
 import pytest
 
 from hostile import ScriptedPublisher, SilentPublisher
-from ros_helpers import EXAMPLE_CALIBRATION, image_message, log_lines, wait_for_subscribers
+from ros_helpers import (EXAMPLE_CALIBRATION, image_message, log_lines, publish_until, wait_for, wait_for_log,
+                         wait_for_subscribers)
 from tycho_common import aruco
 from tycho_common.checks import IDLE_SWITCH
 from tycho_common.master import outbound_subscribers
@@ -45,21 +45,11 @@ def start_tracker(ros, launch, tmp_path):
     return process, recorder
 
 
-def wait_for_log(process, text, timeout):
-    """Until a line of the launch's log holds `text`."""
-    deadline = time.time() + timeout
-    while not any(text in line for line in log_lines(process.log_path)):
-        assert time.time() < deadline, 'no log line with %r within %g s' % (text, timeout)
-        time.sleep(0.1)
-
-
 def wait_for_connection(publisher, topic, subscriber, timeout):
     """Until `publisher`'s bus information lists its connection to `subscriber` on `topic`."""
     import rosgraph
-    deadline = time.time() + timeout
-    while (topic, subscriber) not in outbound_subscribers(rosgraph.get_master_uri(), '/tycho_tests', publisher):
-        assert time.time() < deadline, '%s did not connect to %s on %s' % (subscriber, publisher, topic)
-        time.sleep(0.1)
+    wait_for(lambda: (topic, subscriber) in outbound_subscribers(rosgraph.get_master_uri(), '/tycho_tests', publisher),
+             timeout, '%s to connect to %s on %s' % (subscriber, publisher, topic))
 
 
 def send_paced(ros, publisher, tag, count):
@@ -94,6 +84,9 @@ def test_every_image_of_a_rospy_and_a_cpp_publisher_is_tracked(ros, launch, tmp_
         source = ros.Publisher('/relay_in', Image, queue_size=50)
         wait_for_subscribers(source, 60)
         wait_for_connection('/relay', IMAGES, '/camera_0/tracker', 60)
+        # The relay takes the topic once the test's own publisher is no longer registered (or silent).
+        publish_until(source, lambda: tag_image(ros, 7),
+                      lambda: any(list(tags_of(p)) == [7] for p in recorder.get(POSITIONS)), 30, 'the relay\'s images')
         recorder.clear()
         stamps = send_paced(ros, source, 7, 30)
         recorder.wait_until(lambda m: len(m[POSITIONS]) >= 30, 30, 'positions of 30 relayed images')
@@ -103,6 +96,7 @@ def test_every_image_of_a_rospy_and_a_cpp_publisher_is_tracked(ros, launch, tmp_
     finally:
         relay.terminate()
         relay.wait()
+    recorder.stop()
     assert process.poll() is None
 
 
@@ -143,13 +137,13 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
         camera = Camera(ros, images, 23)
         recorder.wait_until(lambda m: any(tuple(p.data[:2]) in camera.sent for p in m[POSITIONS]), 30,
                             'the camera\'s images tracked')
-        wait_for_log(process, 'now taking %s from %s' % (IMAGES, ros.get_name()), 10)
+        wait_for_log(process.log_path, 'now taking %s from %s' % (IMAGES, ros.get_name()), 10)
 
         # A second publisher that sends all the time is refused while this one is registered and sends.
         other = subprocess.Popen(['rostopic', 'pub', '-s', '-r', '20', '__name:=second_camera', IMAGES, 'sensor_msgs/Image',
                                   '{header: {stamp: now}, height: 1, width: 1, encoding: mono8, step: 1, data: [9]}'],
                                  env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        wait_for_log(process, 'refused a message from /second_camera', 60)
+        wait_for_log(process.log_path, 'refused a message from /second_camera', 60)
         recorder.clear()
         recorder.wait_until(lambda m: len(m[POSITIONS]) >= 30, 30, 'positions of 30 images')
         got = recorder.get(POSITIONS)
@@ -161,7 +155,7 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
         recorder.clear()
         recorder.wait_until(lambda m: len(m[POSITIONS]) >= 5, 10 + 3 * IDLE_SWITCH, 'the second publisher\'s images')
         assert all(list(tags_of(p)) == [] for p in recorder.get(POSITIONS)[1:])
-        wait_for_log(process, 'now taking %s from /second_camera' % IMAGES, 10)
+        wait_for_log(process.log_path, 'now taking %s from /second_camera' % IMAGES, 10)
     finally:
         if camera is not None:
             camera.stop()
@@ -170,6 +164,7 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
             if publisher is not None:
                 publisher.terminate()
                 publisher.wait()
+    recorder.stop()
     assert process.poll() is None
     assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]
 
@@ -194,7 +189,8 @@ def test_malformed_images_are_skipped_and_tracking_goes_on(ros, launch, tmp_path
         recorder.wait_until(lambda m: len(m[POSITIONS]) >= 2, 60, 'positions of the two good images')
         got = recorder.get(POSITIONS)
         assert [list(tags_of(p)) for p in got] == [[3], [4]]
-        wait_for_log(process, 'skipped a malformed image', 10)
+        wait_for_log(process.log_path, 'skipped a malformed image', 10)
     finally:
         publisher.close()
+    recorder.stop()
     assert process.poll() is None

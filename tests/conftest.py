@@ -41,15 +41,30 @@ def ros(roscore):
     return rospy
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Keeps each phase's report on the test item, for the fixtures to see whether the test failed."""
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, 'report_' + report.when, report)
+
+
 @pytest.fixture
-def launch(roscore, ros, ros_home):
-    """Starts launch files for one test; stops them all afterwards and clears the parameters."""
+def launch(request, roscore, ros, ros_home):
+    """Starts launch files for one test; stops them all afterwards and clears the parameters. When the
+    test failed, the end of each launch's log is printed with it."""
     launches = Launches(roscore, ros_home)
     try:
         yield launches
     finally:
+        started = [process for process, _ in launches.processes]
         launches.stop_all()
         clear_parameters(ros)
+        report = getattr(request.node, 'report_call', None)
+        if report is not None and report.failed:
+            for process in started:
+                with open(process.log_path, errors='replace') as stream:
+                    print('--- end of %s' % process.log_path + '\n' + ''.join(stream.readlines()[-40:]))
 
 
 # The simulated board: its default pose, given explicitly. (Where the board stands decides how its

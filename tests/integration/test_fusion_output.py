@@ -64,66 +64,87 @@ def test_fast_path_messages_are_what_rospy_subscribers_receive(ros):
     recorder.stop()
 
 
+def transforms(stamp, count=1000):
+    """One TF message of `count` transforms (about 100 kB: a socket that fills takes part of one)."""
+    from tycho_fusion.serialise import transforms_bytes
+    secs, nsecs = int(stamp), int(round((stamp % 1) * 1e9)) % 1000000000
+    return transforms_bytes([(secs, nsecs, 'odom', 'base_link_%d' % k, 0.001 * k, -0.001 * k, 0.01 * k)
+                             for k in range(count)])
+
+
+#: A rospy subscriber in a process of its own: it prints the first stamp of each message it gets.
+ROSPY_SUBSCRIBER = """
+import sys
+import rospy
+from tf2_msgs.msg import TFMessage
+rospy.init_node('rospy_subscriber')
+rospy.Subscriber(sys.argv[1], TFMessage, lambda m: print(m.transforms[0].header.stamp.to_sec(), flush=True))
+rospy.spin()
+"""
+
+
 def test_subscribers_that_stop_reading_block_nobody_and_receive_again(ros, roscore):
-    """A rospy subscriber whose callback blocks and a roscpp one (topic_tools relay) stopped with
-    SIGSTOP: their sockets fill until one takes only part of a message; every other subscriber gets
-    every message meanwhile; once they read again both receive whole messages again."""
+    """A rospy and a roscpp subscriber (topic_tools relay), each stopped with SIGSTOP: their sockets
+    fill until they take only part of a message; another subscriber gets every message meanwhile; once
+    they read again both receive whole messages again, without being disconnected."""
     import signal
     import subprocess
+    import sys
     import threading
-    from nav_msgs.msg import Odometry
-    from tycho_fusion.output import FusedPublisher
-    output = FusedPublisher(ros, config(), [3, 7])
-    live = TopicRecorder(ros, {'/epuck_7/odometry/filtered': Odometry, '/relayed_3': Odometry})
-    released, after = threading.Event(), []
-
-    def blocked(msg):
-        released.wait()
-        after.append(msg.header.stamp.to_sec())
-    stuck = ros.Subscriber('/epuck_3/odometry/filtered', Odometry, blocked, queue_size=1)
-    relay = subprocess.Popen(['rosrun', 'topic_tools', 'relay', '/epuck_3/odometry/filtered', '/relayed_3',
-                              '__name:=paused_relay'], env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    from tf2_msgs.msg import TFMessage
+    from tycho_fusion.wire import DirectPublisher
+    topic = '/wire_test/tf'
+    publisher = DirectPublisher(ros, topic, TFMessage)
+    live = []
+    counting = ros.Subscriber(topic, ros.AnyMsg, lambda m: live.append(len(m._buff)), queue_size=1000)
+    relayed = TopicRecorder(ros, {'/wire_test/relayed': TFMessage}, keep=lambda m: m.transforms[0].header.stamp.to_sec())
+    relay = subprocess.Popen(['rosrun', 'topic_tools', 'relay', topic, '/wire_test/relayed', '__name:=paused_relay'],
+                             env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    child = subprocess.Popen([sys.executable, '-c', ROSPY_SUBSCRIBER, topic], env=roscore, stdout=subprocess.PIPE,
+                             stderr=subprocess.DEVNULL, universal_newlines=True)
+    printed = []
+    threading.Thread(target=lambda: [printed.append(float(line)) for line in child.stdout], daemon=True).start()
+    subscribers = (relay, child)
     try:
-        wait_for(lambda: output.odometry[3].get_num_connections() == 2 and output.odometry[7].get_num_connections(),
-                 30, 'both subscribers of tag 3')
+        wait_for(lambda: publisher.get_num_connections() == 3, 60, 'three subscribers')
         # The relay advertises its output once it knows the type, from a first message.
         deadline = time.time() + 30
-        while not live.get('/relayed_3'):                 # the rospy subscriber's callback blocks from the first on
-            assert time.time() < deadline, 'nothing relayed'
-            output.publish(estimates(1999.0))
+        while not (relayed.get('/wire_test/relayed') and printed):
+            assert time.time() < deadline, 'nothing relayed or printed'
+            publisher.publish(transforms(1999.0))
             ros.rostime.wallsleep(0.1)                    # a first message a tick, until one comes through
-        relay.send_signal(signal.SIGSTOP)
-        live.clear()
-        # 500 ticks a second (17 times the fusion's rate): the sockets fill within seconds, and the
-        # test's own live subscribers keep up on a loaded machine (a free-running burst made them drop).
+        for process in subscribers:
+            process.send_signal(signal.SIGSTOP)
+        del live[:]
+        # 50 ticks a second of 100 kB: the two sockets fill within seconds, and the live subscriber
+        # keeps up on a loaded machine.
         start, ticks = time.time(), 0
-        while ticks < 3000 or (output.odometry[3].cut == 0 and ticks < 60000):
-            output.publish(estimates(2000.0 + ticks / 30.0))
+        while ticks < 300 or (publisher.cut < 2 and ticks < 6000):
+            publisher.publish(transforms(2000.0 + ticks / 30.0))
             ticks += 1
-            time.sleep(max(0.0, start + ticks / 500.0 - time.time()))   # 500 ticks a second, on wall time
+            time.sleep(max(0.0, start + ticks / 50.0 - time.time()))   # 50 ticks a second, on wall time
         took = time.time() - start
-        publisher = output.odometry[3]
-        print('%d ticks with two subscribers of tag 3 not reading: %.2f s; %d messages missed, %d cut short'
+        print('%d ticks with two subscribers not reading: %.2f s; %d messages missed, %d cut short'
               % (ticks, took, publisher.missed, publisher.cut))
-        assert publisher.cut >= 1 and took < ticks * 0.005
-        live.wait_until(lambda m: len(m['/epuck_7/odometry/filtered']) == ticks, 30, 'every output of tag 7')
+        assert publisher.cut >= 2 and took < ticks * 0.05
+        wait_for(lambda: len(live) == ticks, 30, 'every message at the live subscriber')
+        assert set(live) == {len(transforms(0.0))}
 
-        released.set()
-        relay.send_signal(signal.SIGCONT)
-        live.clear()
+        for process in subscribers:
+            process.send_signal(signal.SIGCONT)
         later = 3000.0
-        for k in range(200):
-            output.publish(estimates(later + k / 30.0))
-            ros.rostime.wallsleep(0.005)   # paces the ticks (wall time), as above
-        wait_for(lambda: any(t >= later for t in after), 30, 'the rospy subscriber to receive again')
-        live.wait_until(lambda m: any(msg.header.stamp.to_sec() >= later for msg in m['/relayed_3']), 30,
-                        'the roscpp relay to receive again')
-        assert relay.poll() is None
-        assert output.odometry[3].get_num_connections() == 2                 # nobody was disconnected
+        for k in range(100):
+            publisher.publish(transforms(later + k / 30.0))
+            ros.rostime.wallsleep(0.02)   # paces the ticks (wall time), as above
+        wait_for(lambda: any(t >= later for t in printed), 60, 'the rospy subscriber to receive again')
+        relayed.wait_until(lambda m: any(t >= later for t in m['/wire_test/relayed']), 60,
+                           'the roscpp relay to receive again')
+        assert relay.poll() is None and child.poll() is None
+        assert publisher.get_num_connections() == 3                      # nobody was disconnected
     finally:
-        released.set()
-        relay.send_signal(signal.SIGCONT)
-        relay.terminate()
-        relay.wait()
-        stuck.unregister()
-        live.stop()
+        for process in subscribers:
+            process.send_signal(signal.SIGCONT)
+            process.terminate()
+            process.wait()
+        counting.unregister()
+        relayed.stop()

@@ -125,13 +125,14 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
     from sensor_msgs.msg import Image
     process, recorder = start_tracker(ros, launch, tmp_path)
     silent = SilentPublisher(rosgraph.get_master_uri(), [IMAGES], Image._type)    # never answers XML-RPC
-    idle = subprocess.Popen(['rostopic', 'pub', '__name:=idle_camera', IMAGES, 'sensor_msgs/Image',
-                             '{header: {stamp: now}, height: 1, width: 1, encoding: mono8, step: 1, data: [7]}'],
-                            env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # One image stamped when the tracker connects, then silence on an open connection.
+    idle = ScriptedPublisher(rosgraph.get_master_uri(), IMAGES, Image._type, Image._md5sum,
+                             lambda: [serialised(tag_image(ros, 5))], caller_id='/idle_camera')
     other = camera = None
     try:
         # The idle publisher's one image makes it the source; silent ever since, it locks nobody out.
-        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 1, 60, 'the idle publisher\'s image')
+        recorder.wait_until(lambda m: any(list(tags_of(p)) == [5] for p in m[POSITIONS]), 60,
+                            'the idle publisher\'s image')
         images = ros.Publisher(IMAGES, Image, queue_size=5)
         wait_for_subscribers(images, 60)
         camera = Camera(ros, images, 23)
@@ -160,10 +161,10 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
         if camera is not None:
             camera.stop()
         silent.close()
-        for publisher in (idle, other):
-            if publisher is not None:
-                publisher.terminate()
-                publisher.wait()
+        idle.close()
+        if other is not None:
+            other.terminate()
+            other.wait()
     recorder.stop()
     assert process.poll() is None
     assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]

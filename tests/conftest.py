@@ -41,6 +41,31 @@ def ros(roscore):
     return rospy
 
 
+@pytest.fixture(autouse=True)
+def topics_of_one_test(request):
+    """Every subscriber and publisher a test makes through the `ros` node (its own, its recorders'
+    and clocks') is unregistered when the test ends, so that no test's topics load the next ones."""
+    if 'ros' not in request.fixturenames:
+        yield
+        return
+    ros = request.getfixturevalue('ros')
+    made, classes = [], (ros.Subscriber, ros.Publisher)
+
+    def keeping(cls):
+        def make(*args, **kwargs):
+            topic = cls(*args, **kwargs)
+            made.append(topic)
+            return topic
+        return make
+    ros.Subscriber, ros.Publisher = keeping(classes[0]), keeping(classes[1])
+    try:
+        yield
+    finally:
+        ros.Subscriber, ros.Publisher = classes
+        for topic in made:
+            topic.unregister()
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     """Keeps each phase's report on the test item, for the fixtures to see whether the test failed."""

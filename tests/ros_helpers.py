@@ -122,27 +122,24 @@ def clear_parameters(rospy):
 
 class VirtualDisplay(object):
     """An Xvfb X server of its own (1920 × 1080, GLX) for GUI tests: `with VirtualDisplay() as display:`
-    gives its name (e.g. ':93'); screenshot(path) saves the whole screen as PNG."""
-
-    def __init__(self):
-        import os
-        self.name = ':%d' % (90 + os.getpid() % 9)
+    gives its name (e.g. ':93'); screenshot(path) saves the whole screen as PNG. Xvfb picks a free
+    display number itself and says it once it accepts clients (-displayfd)."""
 
     def __enter__(self):
+        import os
         import subprocess
-        self.process = subprocess.Popen(['Xvfb', self.name, '-screen', '0', '1920x1080x24', '+extension', 'GLX',
-                                         '-nolisten', 'tcp'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                        start_new_session=True)
-        wait_for(self._answers, 30, 'the X server %s' % self.name)
+        read, write = os.pipe()
+        self.process = subprocess.Popen(['Xvfb', '-displayfd', str(write), '-screen', '0', '1920x1080x24',
+                                         '+extension', 'GLX', '-nolisten', 'tcp'], stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, start_new_session=True, pass_fds=(write,))
+        os.close(write)
+        with os.fdopen(read) as stream:
+            number = stream.readline().strip()
+        if not number.isdigit():
+            self.process.kill()
+            raise RuntimeError('Xvfb did not start (exit status %s)' % self.process.wait())
+        self.name = ':' + number
         return self
-
-    def _answers(self):
-        import subprocess
-        try:
-            self.run('xdotool', 'getdisplaygeometry')
-            return True
-        except (subprocess.CalledProcessError, subprocess.TimeoutExpired):
-            return False
 
     def env(self):
         import os

@@ -17,6 +17,9 @@ from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration
 ROBOTS = 10
+# On simulated time: the diagnostics at real time (the built-in fusion's pipeline holds it on two
+# cores), RViz (software rendering under Xvfb, a core of its own) at half of it.
+REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
 SLOW = {'use_sim_time': 'true', 'real_time_factor': 0.5}
 
 
@@ -71,7 +74,7 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     outages = '[[2,20,30],[0,40,50],[1,40,50],[2,40,50]]'
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                  last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG,
-                 camera_outages=outages, **SLOW)
+                 camera_outages=outages, **REAL_TIME)
     try:
         recorder.wait_until(lambda m: any(levels(m['/diagnostics'], '/fusion', 'fusion')), 120, 'fusion diagnostics')
         # The status view, in a pseudo-terminal as over ssh.

@@ -62,54 +62,90 @@ def test_points_inside_a_convex_view_with_a_margin(turning):
     assert not convex_polygon([[0, 0], [2, 0], [1, 0.2], [2, 1], [0, 1]]) and not convex_polygon([[0, 0], [1, np.inf], [1, 0]])
 
 
+def connection(name):
+    """A Sender as rospy's connection header makes it: one header dict per connection."""
+    from tycho_common.checks import Sender
+    return Sender(name, {'callerid': name})
+
+
 def test_a_topic_keeps_its_publisher_while_it_is_registered_and_sends():
     from tycho_common.checks import SourceLock
     registered = {'/camera_0/tracker/positions': {'/camera_0/tracker', '/play_1234'}}
     clock, said = [100.0], []
     lock = SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0])
     topic = '/camera_0/tracker/positions'
-    assert lock.problem(topic, '/camera_0/tracker', 'x') is None
-    problem = lock.problem(topic, '/play_1234', 'transformer: positions')
+    tracker, play = connection('/camera_0/tracker'), connection('/play_1234')
+    assert lock.problem(topic, tracker, 'x') is None
+    problem = lock.problem(topic, play, 'transformer: positions')
     assert problem.kind == 'second publisher' and '/play_1234' in problem.text and '/camera_0/tracker' in problem.text
-    assert lock.problem('/camera_0/images', '/play_1234', 'x') is None                # another topic
+    assert lock.problem('/camera_0/images', play, 'x') is None                        # another topic
     clock[0] += 1.9
-    assert lock.problem(topic, '/camera_0/tracker', 'x') is None                      # sends: keeps it
+    assert lock.problem(topic, tracker, 'x') is None                                  # sends: keeps it
     clock[0] += 1.9
-    assert lock.problem(topic, '/play_1234', 'x') is not None and not said
+    assert lock.problem(topic, play, 'x') is not None and not said
     registered[topic].discard('/camera_0/tracker')                                    # the tracker is gone
-    assert lock.problem(topic, '/play_1234', 'x') is None
+    assert lock.problem(topic, play, 'x') is None
     assert said == ['x: now taking %s from /play_1234 (/camera_0/tracker is no longer registered)' % topic]
     registered[topic].add('/camera_0/tracker')                                        # back: now the second
-    assert lock.problem(topic, '/camera_0/tracker', 'x') is not None
+    assert lock.problem(topic, connection('/camera_0/tracker'), 'x') is not None
 
 
-def test_the_publisher_of_a_message_is_its_connection_headers_caller_id():
+def test_a_connection_that_claims_the_sources_name_is_refused_while_the_source_sends():
+    from tycho_common.checks import SourceLock
+    registered = {'/camera_2/tag_poses': {'/camera_2/transformer', '/intruder'}}
+    clock, said = [0.0], []
+    lock = SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0])
+    topic = '/camera_2/tag_poses'
+    transformer, forged = connection('/camera_2/transformer'), connection('/camera_2/transformer')
+    assert lock.problem(topic, transformer, 'fusion') is None
+    for _ in range(5):
+        clock[0] += 0.5
+        problem = lock.problem(topic, forged, 'fusion')
+        assert problem.kind == 'forged caller id' and '/intruder' in problem.text
+        assert lock.problem(topic, transformer, 'fusion') is None
+    # The transformer restarted: its old connection is silent, the new one (same name) takes over.
+    restarted = connection('/camera_2/transformer')
+    assert lock.problem(topic, restarted, 'fusion') is not None
+    clock[0] += 2.1
+    assert lock.problem(topic, restarted, 'fusion') is None
+    assert said[-1].endswith('(nothing usable from /camera_2/transformer for 2 s)')
+    # A silent source's topic never goes to a name the master does not list for it.
+    clock[0] += 2.1
+    problem = lock.problem(topic, connection('/camera_1/transformer'), 'fusion')
+    assert problem.kind == 'unregistered publisher' and '/camera_1/transformer' in problem.text
+    assert lock.problem(topic, connection('/intruder'), 'fusion') is None
+
+
+def test_the_publisher_of_a_message_is_its_connection_header():
     from std_msgs.msg import Bool
     from tycho_common.checks import publisher_of
     msg = Bool()
-    assert publisher_of(msg) == ''
-    msg._connection_header = {'callerid': '/camera_0/tracker', 'topic': '/x'}
-    assert publisher_of(msg) == '/camera_0/tracker'
+    assert publisher_of(msg).name == ''
+    header = {'callerid': '/camera_0/tracker', 'topic': '/x'}
+    msg._connection_header = header
+    assert publisher_of(msg).name == '/camera_0/tracker' and publisher_of(msg).connection is header
 
 
 def test_a_silent_or_useless_source_loses_its_topic():
     from tycho_common.checks import SourceLock
     clock, said = [0.0], []
     lock = SourceLock(lambda topic: None, idle_switch=2.0, say=said.append, clock=lambda: clock[0])
-    assert lock.problem('/images', '/idle', 'x') is None                              # sends once, then nothing
+    idle, camera, good = connection('/idle'), connection('/camera'), connection('/good')
+    assert lock.problem('/images', idle, 'x') is None                                 # sends once, then nothing
     clock[0] += 1.0
-    assert lock.problem('/images', '/camera', 'x') is not None                        # master unknown: kept
+    assert lock.problem('/images', camera, 'x') is not None                           # master unknown: kept
     clock[0] += 1.5
-    assert lock.problem('/images', '/camera', 'x') is None and 'nothing usable from /idle for 2 s' in said[-1]
+    assert lock.problem('/images', camera, 'x') is None and 'nothing usable from /idle for 2 s' in said[-1]
     for _ in range(3):                                                                # garbage does not count
         clock[0] += 1.0
-        assert lock.problem('/images', '/camera', 'x', usable=False) is None
-    assert lock.problem('/images', '/good', 'x', usable=False) is not None            # nor takes the topic
-    assert lock.problem('/images', '/good', 'x') is None and said[-1].endswith('(nothing usable from /camera for 2 s)')
+        assert lock.problem('/images', camera, 'x', usable=False) is None
+    assert lock.problem('/images', good, 'x', usable=False) is not None               # nor takes the topic
+    assert lock.problem('/images', good, 'x') is None and said[-1].endswith('(nothing usable from /camera for 2 s)')
     never = SourceLock(lambda topic: None, idle_switch=None, clock=lambda: clock[0])  # latched topics
-    assert never.problem('/view', '/transformer', 'x') is None
+    assert never.problem('/view', connection('/transformer'), 'x') is None
     clock[0] += 1e6
-    assert never.problem('/view', '/other', 'x') is not None
+    assert never.problem('/view', connection('/other'), 'x') is not None
+    assert never.problem('/view', connection('/transformer'), 'x') is None            # restarted: sent again
 
 
 def test_registered_publishers_are_asked_at_most_once_a_second():

@@ -100,7 +100,7 @@ def test_departure_an_unconfirmed_track_is_dropped_and_a_silent_one_forgotten():
 def test_departure_unserved_tags_are_refused():
     eng = FusionEngine(fusion_config(UKF_TYCHO), [3, 7])
     for tag in (5, 8, -1, 2 ** 40):
-        assert 'not one this fusion serves' in eng.add(CAM2, tag, 1.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
+        assert 'not served by this fusion' in eng.add(CAM2, tag, 1.0, 'odom', 1.0, 2.0, 0.5, cov(1e-6))
     assert not eng.tracks.initialised.any() and len(eng._queued) == 0
 
 
@@ -173,12 +173,33 @@ def test_T2_step_in_the_absolute_pose():
 
 def test_T2_departure_an_impossible_jump_is_rejected_then_restarts_the_tag():
     # robot_localization follows a 1 m jump at once; a robot cannot move 1 m in 1/30 s, so the first
-    # poses are taken for a misread tag, and the tag starts again at the new place after 8 of them.
+    # poses are taken for a misread tag. The tag starts again at the new place after 8 of them when a
+    # second camera sees it there too (a robot moved by hand)...
+    def moved(t, k):
+        x = 2.0 if k >= 90 else 1.0
+        return [(CAM0, x, 2.0, 0.5, 1e-3), (CAM2, x, 2.0, 0.5, 1e-6)]
     eng = engine()
-    after = after_step(run(eng, 5.0, step_inputs(1.0)))
+    after = after_step(run(eng, 5.0, moved))
     assert all(abs(e.state[X] - 1.0) < 1e-3 for e in after[:7])
     assert all(abs(e.state[X] - 2.0) < 1e-5 for e in after[9:])
     assert eng.rejected >= 8
+
+
+def test_departure_one_camera_alone_cannot_move_a_tag_another_camera_sees():
+    # Camera 2 (absolute) says 1 m away while camera 0 (differential) still sees the tag in place: a
+    # misread, or a stray publisher on camera 2's topic. Never followed.
+    eng = engine()
+    after = after_step(run(eng, 5.0, step_inputs(1.0)))
+    assert after[-1].stamp > 5.9 and all(abs(e.state[X] - 1.0) < 1e-3 for e in after)
+    # With no other camera seeing the tag, the one that does is followed after stale_timeout.
+    def alone(t, k):
+        return [(CAM2, 2.0 if k >= 90 else 1.0, 2.0, 0.5, 1e-6)]
+    eng = engine()
+    after = after_step(run(eng, 5.0, alone))
+    moved = [e.stamp for e in after if abs(e.state[X] - 2.0) < 1e-5]
+    step = 1.0 + 90 * TICK
+    assert moved and step + eng.stale_timeout - 2 * TICK <= min(moved) <= step + eng.stale_timeout + 0.1
+    assert all(abs(e.state[X] - 1.0) < 1e-3 for e in after if e.stamp < min(moved))
 
 
 def motion(v=0.5, w=0.2):

@@ -59,3 +59,22 @@ def test_a_frame_with_a_bad_stamp_is_refused_whole():
         frame, problems = frame_measurements(0, tag_poses_message(stamp, 'odom', [(3, 0, 0, 0)], COVARIANCE), 100.0,
                                              STAMPS, views, 'x')
         assert frame is None and len(problems) == 1
+
+
+def test_a_frame_holds_one_pose_per_tag_and_a_bounded_number_of_poses():
+    from tycho_fusion.intake import MAX_FRAME_POSES
+    views = CameraViews(1, 'odom')
+    poses = [(3, 0.1, 0.2, 0.3), (5, 0.0, 0.0, 0.0), (3, 0.5, 0.2, 0.3)] + [(9, 1.0, 1.0, 0.0)] * 4
+    frame, problems = frame_measurements(0, tag_poses_message(rospy.Time(100), 'odom', poses, COVARIANCE), 100.0,
+                                         STAMPS, views, 'x')
+    assert frame.tag_ids.tolist() == [5]
+    assert [p.kind for p in problems] == ['repeated tag'] and 'tag 3, 9 more than once' in problems[0].text
+    flood = tag_poses_message(rospy.Time(100), 'odom', [(7, 0.0, 0.0, 0.0)] * (MAX_FRAME_POSES + 1), COVARIANCE)
+    frame, problems = frame_measurements(0, flood, 100.0, STAMPS, views, 'x')
+    assert frame is None and [p.kind for p in problems] == ['too many poses']
+    # Many poses outside the view: one problem line, naming a few of them.
+    views.update(0, view([(-1, -1), (1, -1), (1, 1), (-1, 1)]), 'v')
+    far = tag_poses_message(rospy.Time(100), 'odom', [(j, 5.0, 0.0, 0.0) for j in range(40)], COVARIANCE)
+    frame, problems = frame_measurements(0, far, 100.0, STAMPS, views, 'x')
+    assert len(frame.tag_ids) == 0 and len(problems) == 1
+    assert 'tag 0, 1, 2, 3, 4 and 35 more outside' in problems[0].text

@@ -12,6 +12,13 @@ from tycho_common.params import Param, non_negative
 
 Problem = collections.namedtuple('Problem', 'kind text')
 
+
+def listed(ids, most=5):
+    """Distinct ids, sorted, as text naming at most `most` of them: a problem about a thousand poses
+    stays one short line."""
+    ids = sorted(set(ids))
+    return ', '.join(map(str, ids[:most])) + (' and %d more' % (len(ids) - most) if len(ids) > most else '')
+
 #: Bytes per pixel of the encodings the image consumers accept (cv_bridge converts all of them).
 IMAGE_ENCODINGS = {
     'mono8': 1, 'mono16': 2, 'bgr8': 3, 'rgb8': 3, 'bgra8': 4, 'rgba8': 4, '8UC1': 1, '8UC3': 3,
@@ -106,47 +113,81 @@ def positive_semidefinite_3x3(covariances):
 #: s without a usable message after which a publisher loses its topic to another one that sends
 IDLE_SWITCH = 2.0
 
+Sender = collections.namedtuple('Sender', 'name connection')
+Sender.__doc__ = """Who sent a message rospy received: the caller id its publisher gave (`name`) and the
+connection it came on (`connection`, rospy's header dict of that connection: one object per
+connection, compared by identity)."""
+
 
 def publisher_of(msg):
-    """The caller id of the node that published a message rospy received (its connection header)."""
-    return (getattr(msg, '_connection_header', None) or {}).get('callerid', '')
+    """The Sender of a message rospy received (from its connection header)."""
+    header = getattr(msg, '_connection_header', None) or {}
+    return Sender(header.get('callerid', ''), header)
 
 
 class SourceLock(object):
     """One publisher per input topic: a camera's images come from its driver, its positions from its
-    tracker, its tag poses from its transformer. The first publisher heard keeps the topic; messages of
-    another (a bag replayed onto the live system, a test script, a second node started by mistake) are
-    refused while it does, with a Problem. The topic goes over to another publisher when its source is
-    no longer registered at the master (`registered(topic)`: the set of registered publishers, or None
-    when unknown), or, with `idle_switch`, has sent no usable message for that long: a publisher that
-    is connected but silent, or sends nothing usable, does not lock a working one out. A restarted
-    node keeps its name, so it stays the source. `say(text)` is told of each change of source."""
+    tracker, its tag poses from its transformer. The first connection heard keeps the topic; messages
+    of another (a bag replayed onto the live system, a test script, a second node started by mistake)
+    are refused while it does, with a Problem. The caller id in a connection's header is the
+    publisher's own claim: a second connection that claims the source's name is refused too (one of
+    them lies), and a topic goes over only to a publisher the master lists (`registered(topic)`: the
+    set of registered publishers, or None when unknown).
+
+    The topic goes over to another connection when its source's node is no longer registered at the
+    master, or, with `idle_switch`, has sent no usable message for that long: a publisher that is
+    connected but silent, or sends nothing usable, does not lock a working one out, and a restarted
+    node (a new connection under the same name) takes its topic back that long after its last message.
+    Without `idle_switch` (latched topics, sent once per connection) a new connection under the
+    source's name takes the topic at once. `say(text)` is told of each change of source."""
 
     def __init__(self, registered, idle_switch=IDLE_SWITCH, say=None, clock=time.monotonic):
         self.registered, self.idle_switch = registered, idle_switch
         self.say, self.clock = say, clock
-        self.sources = {}     # topic → [caller id of its source, when it last sent a usable message]
+        self.sources = {}     # topic → [Sender of its source, when it last sent a usable message]
 
-    def problem(self, topic, publisher, what, usable=True):
-        """None when a message of `publisher` on `topic` is taken, else the Problem of refusing it;
-        `usable`: whether the message itself passed its checks (an unusable one is taken from the
+    def problem(self, topic, sender, what, usable=True):
+        """None when a message of `sender` (a Sender) on `topic` is taken, else the Problem of refusing
+        it; `usable`: whether the message itself passed its checks (an unusable one is taken from the
         source, for its own problem to be said, but does not count as the source sending)."""
         now = self.clock()
         source = self.sources.get(topic)
-        if source is None or source[0] == publisher:
+        if source is None or source[0].connection is sender.connection:
             if source is None:
-                source = self.sources[topic] = [publisher, -float('inf')]
+                source = self.sources[topic] = [sender, -float('inf')]
             if usable:
                 source[1] = now
             return None
-        silent = self.idle_switch is not None and now - source[1] > self.idle_switch
-        registered = self.registered(topic) if usable else None
-        if usable and (silent or (registered is not None and source[0] not in registered)):
-            if self.say is not None:
-                self.say('%s: now taking %s from %s (%s)' % (what, topic, publisher, 'nothing usable from %s for %g s'
-                                                             % (source[0], self.idle_switch) if silent else
-                                                             '%s is no longer registered' % source[0]))
-            self.sources[topic] = [publisher, now]
-            return None
+        same_name = sender.name == source[0].name
+        if not usable:
+            return self._refusal(topic, sender, source[0], what, same_name, None)
+        registered = self.registered(topic)
+        if self.idle_switch is None:
+            silent = False
+        else:
+            silent = now - source[1] > self.idle_switch
+        if silent:
+            reason = 'nothing usable from %s for %g s' % (source[0].name, self.idle_switch)
+        elif same_name and self.idle_switch is None:
+            reason = '%s reconnected' % sender.name
+        elif not same_name and registered is not None and source[0].name not in registered:
+            reason = '%s is no longer registered' % source[0].name
+        else:
+            return self._refusal(topic, sender, source[0], what, same_name, registered)
+        if registered is not None and sender.name not in registered:
+            return Problem('unregistered publisher', '%s: refused a message from a connection calling itself %s, '
+                           'which the master does not list as a publisher of %s (a false caller id?)'
+                           % (what, sender.name, topic))
+        if self.say is not None:
+            self.say('%s: now taking %s from %s (%s)' % (what, topic, sender.name, reason))
+        self.sources[topic] = [sender, now]
+        return None
+
+    @staticmethod
+    def _refusal(topic, sender, source, what, same_name, registered):
+        if same_name:
+            listed = '' if registered is None else ' (the master lists %s)' % ', '.join(sorted(registered))
+            return Problem('forged caller id', '%s: refused a message from a second connection calling itself %s '
+                           'while the first one sends: a publisher gives a false caller id%s' % (what, sender.name, listed))
         return Problem('second publisher', '%s: refused a message from %s: %s publishes this topic (a second '
-                       'publisher: a bag played onto the live system? a second node?)' % (what, publisher, source[0]))
+                       'publisher: a bag played onto the live system? a second node?)' % (what, sender.name, source.name))

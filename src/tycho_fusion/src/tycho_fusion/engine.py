@@ -18,11 +18,14 @@ Departures (all documented in the package README):
   camera) is carried forward to that time with the filter's velocity before it is fused;
 - physically impossible measurements are rejected (robot_localization's rejection thresholds are
   off in this configuration): an absolute pose farther from the prediction than jump_distance +
-  max_speed × (time since the tag's last accepted pose) — a misread tag ID that puts a tag on
+  max_speed × (time since a camera last saw the tag where its track is) — a misread tag ID that puts a tag on
   another robot — and a differential velocity above max_speed or max_turn_rate. After
   RESTART_AFTER such poses in a row that agree with each other, each within RESTART_GAP of the one
   before (the robot really is elsewhere: a camera's stream, not stray input), the tag starts again
-  at the newest one;
+  at the newest one — if two cameras saw it there, or no camera has seen it where the track is for
+  stale_timeout (a differential camera's poses count for both: its calibration puts them in the
+  same world frame, within millimetres). One publisher alone — a misread in one camera, a stray or
+  replayed stream — cannot move a robot that another camera still sees;
 - a tag starts at its first absolute measurement (robot_localization would start a tag first seen
   by a differential camera at the origin), as a tentative track that is not published: an absolute
   pose of a later image within reach confirms it; without one within `confirm_timeout` the track is
@@ -41,7 +44,7 @@ import collections
 
 import numpy as np
 
-from tycho_common.checks import Problem, positive_semidefinite_3x3
+from tycho_common.checks import Problem, listed, positive_semidefinite_3x3
 from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank, wrap
 
 EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
@@ -65,10 +68,10 @@ def _rank_in_runs(sorted_keys):
     return index - np.maximum.accumulate(np.where(first, index, 0))
 
 
-#: Measurements waiting for their tick, one record each: time, seq (arrival order), row (tag), group
+#: Measurements waiting for their tick, one record each: time, seq (arrival order), row (tag), sensor, group
 #: (sensors fused alike), absolute, z and R over the sensor's (x, y, yaw) or (vx, vy, vyaw), and
 #: half_turn (differential only). One structured array: selecting from it is one numpy call.
-_PENDING = np.dtype([('time', 'f8'), ('seq', 'i8'), ('row', 'i8'), ('group', 'i8'), ('absolute', '?'),
+_PENDING = np.dtype([('time', 'f8'), ('seq', 'i8'), ('row', 'i8'), ('sensor', 'i8'), ('group', 'i8'), ('absolute', '?'),
                      ('z', 'f8', (3,)), ('R', 'f8', (3, 3)), ('half_turn', 'f8')])
 
 
@@ -87,10 +90,13 @@ class Tracks(object):
             ('last_output', (), -np.inf),       # stamp of the last published estimate
             ('last_measurement', (), -np.inf),  # stamp of the newest measurement fused
             ('last_pose_time', (), -np.inf),    # stamp of the newest absolute pose accepted
-            # Rejected poses that agree with each other: where the last was, when, how many in a row.
+            ('last_seen_here', (), -np.inf),    # stamp of the newest pose of any camera where the track is
+            # Rejected poses that agree with each other: where the last was, when, how many in a row,
+            # and the sensors they came from (bit k: sensor k).
             ('candidate', (2,), 0.0),
             ('candidate_time', (), -np.inf),
             ('candidate_count', (), 0),
+            ('candidate_sensors', (), 0),
             # Per input topic: the last accepted stamp, and a differential input's previous pose.
             ('last_stamp', (sensors,), -np.inf),
             ('previous_stamp', (sensors,), np.nan),
@@ -150,8 +156,8 @@ class FusionEngine(object):
         known = (tag_ids >= 0) & (tag_ids < len(self._row_of))
         rows[known] = self._row_of[tag_ids[known]]
         served = rows >= 0
-        problems = [Problem('tag not served', 'tag %d is not one this fusion serves (~tags); ignored' % tag_id)
-                    for tag_id in tag_ids[~served].tolist()]
+        problems = [Problem('tag not served', 'tag %s not served by this fusion (~tags); ignored'
+                            % listed(tag_ids[~served].tolist()))] if not served.all() else []
         sensors, rows = np.asarray(sensors, np.int64)[served], rows[served]
         stamps = np.asarray(stamps, np.float64)[served]
         poses = np.stack([np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(yaw, np.float64)],
@@ -202,6 +208,7 @@ class FusionEngine(object):
         self.tracks.previous_stamp[dr, ds] = stamps[d]
         self.tracks.previous_pose[dr, ds] = poses[d]
         self.tracks.previous_covariance[dr, ds] = covariances[d]
+        self._witness(dr, ds, poses[d, :2], stamps[d])
         with np.errstate(invalid='ignore', divide='ignore'):
             dt = stamps[d] - previous_stamp                       # NaN without a previous pose
             moved = dt > 0
@@ -220,20 +227,21 @@ class FusionEngine(object):
                                     % (topic[d[k]], self.tag_ids[dr[k]], speed[k], velocity[k, 2])))
         use = moved & ~impossible
         # robot_localization's (C_cur + C_prev)·Δt.
-        self._queue(stamps[d][use], dr[use], self._group[ds[use]], False, velocity[use],
+        self._queue(stamps[d][use], dr[use], ds[use], self._group[ds[use]], False, velocity[use],
                     (covariances[d][use] + previous_covariance[use]) * dt[use, None, None], turned[use] / 2)
 
         # Absolute inputs.
         a = ok & ~differential
-        self._queue(stamps[a], rows[a], self._group[sensors[a]], True, poses[a], covariances[a],
+        self._queue(stamps[a], rows[a], sensors[a], self._group[sensors[a]], True, poses[a], covariances[a],
                     np.zeros(int(np.sum(a))))
         return problems
 
-    def _queue(self, times, rows, groups, absolute, z, R, half_turn):
+    def _queue(self, times, rows, sensors, groups, absolute, z, R, half_turn):
         if not len(times):
             return
         entries = np.empty(len(times), _PENDING)
-        entries['time'], entries['row'], entries['group'], entries['absolute'] = times, rows, groups, absolute
+        entries['time'], entries['row'], entries['sensor'] = times, rows, sensors
+        entries['group'], entries['absolute'] = groups, absolute
         entries['seq'] = self._seq + np.arange(len(times))
         entries['z'], entries['R'], entries['half_turn'] = z, R, half_turn
         self._seq += len(times)
@@ -322,15 +330,29 @@ class FusionEngine(object):
         if self._group_absolute[group]:
             times = members['time']
             z, R = self._carried_forward(rows, indices, z, R, self.tracks.filter_time[rows] - times)
-            keep = self._plausible(rows, indices, z, times)
+            keep = self._plausible(rows, indices, z, times, members['sensor'])
             if not np.all(keep):
                 rows, z, R, times = rows[keep], z[keep], R[keep], times[keep]
             if not len(rows):
                 return
             self.tracks.last_pose_time[rows] = np.maximum(self.tracks.last_pose_time[rows], times)
+            self.tracks.last_seen_here[rows] = np.maximum(self.tracks.last_seen_here[rows], times)
         elif VX in indices and VY in indices:
             z, R = self._to_body_frame(rows, indices, z, R, members['half_turn'])
         self.bank.correct(rows, indices, z, R, [k for k, i in enumerate(indices) if i == YAW])
+
+    def _witness(self, rows, sensors, xy, stamps):
+        """What a differential camera's poses (`xy` at `stamps`) say of where each tag is: one within
+        reach of the track's position confirms the track there; one within reach of a run of rejected
+        poses (a restart candidate) counts as a second camera seeing the tag at its new place."""
+        started = self.tracks.initialised[rows]
+        reach = self.jump_distance + self.max_speed * np.abs(stamps - self.tracks.filter_time[rows])
+        here = started & (np.hypot(*(xy - self.bank.x[rows][:, [X, Y]]).T) <= reach)
+        np.maximum.at(self.tracks.last_seen_here, rows[here], stamps[here])   # a tag may come from several cameras
+        gap = np.abs(stamps - self.tracks.candidate_time[rows])
+        there = (started & (self.tracks.candidate_count[rows] > 0) & (gap <= RESTART_GAP)
+                 & (np.hypot(*(xy - self.tracks.candidate[rows]).T) <= self.jump_distance + self.max_speed * gap))
+        np.bitwise_or.at(self.tracks.candidate_sensors, rows[there], np.left_shift(1, sensors[there]))
 
     def _to_body_frame(self, rows, indices, z, R, half_turn):
         """World-frame velocities (and their covariances) in each tag's body frame, taken half-way
@@ -364,16 +386,18 @@ class FusionEngine(object):
         q = self.config.process_noise[np.ix_(indices, indices)]
         return full[:, [POSE.index(i) for i in indices]], R + q[None] * dt[:, None, None]
 
-    def _plausible(self, rows, indices, z, times):
+    def _plausible(self, rows, indices, z, times, sensors):
         """Which absolute poses are within reach of their tag's prediction (a kept pose of a later
         image confirms a tentative track); a tag whose poses were rejected RESTART_AFTER times in a
-        row, each within reach of the one before, starts again at this one."""
+        row, each within reach of the one before, starts again at this one if two sensors gave them or
+        none confirmed the track for stale_timeout."""
         if X not in indices or Y not in indices:
             return np.ones(len(rows), bool)
         x = self.bank.x[rows]
         xy = z[:, [indices.index(X), indices.index(Y)]]
         distance = np.hypot(xy[:, 0] - x[:, X], xy[:, 1] - x[:, Y])
-        reach = self.jump_distance + self.max_speed * np.maximum(times - self.tracks.last_pose_time[rows], 0.0)
+        # How far the robot may have gone since a camera last saw it where the track is.
+        reach = self.jump_distance + self.max_speed * np.maximum(times - self.tracks.last_seen_here[rows], 0.0)
         keep = distance <= reach
         self.tracks.confirmed[rows[keep & (times > self.tracks.last_pose_time[rows])]] = True
         self.rejected += int(np.sum(~keep))
@@ -381,16 +405,22 @@ class FusionEngine(object):
         gap = times - self.tracks.candidate_time[rows]
         agrees = (gap >= 0) & (gap <= RESTART_GAP) & (from_candidate <= self.jump_distance + self.max_speed * gap)
         self.tracks.candidate_count[rows] = np.where(keep, 0, np.where(agrees, self.tracks.candidate_count[rows] + 1, 1))
+        bit = np.left_shift(1, sensors)
+        self.tracks.candidate_sensors[rows] = np.where(keep, 0, np.where(agrees, self.tracks.candidate_sensors[rows] | bit,
+                                                                         bit))
         rejected = rows[~keep]
         self.tracks.candidate[rejected], self.tracks.candidate_time[rejected] = xy[~keep], times[~keep]
-        restart = ~keep & (self.tracks.candidate_count[rows] >= RESTART_AFTER)
+        mask = self.tracks.candidate_sensors[rows]
+        two_sensors = (mask & (mask - 1)) != 0
+        unconfirmed = times - self.tracks.last_seen_here[rows] >= self.stale_timeout
+        restart = ~keep & (self.tracks.candidate_count[rows] >= RESTART_AFTER) & (two_sensors | unconfirmed)
         if np.any(restart):
             rows_restart = rows[restart]
             self.bank.initialise(rows_restart, z[restart][:, [indices.index(i) for i in POSE]],
                                  np.tile(np.eye(3) * 1e-6, (len(rows_restart), 1, 1)))
-            self.tracks.candidate_count[rows_restart] = 0
+            self.tracks.candidate_count[rows_restart] = self.tracks.candidate_sensors[rows_restart] = 0
             self.tracks.confirmed[rows_restart] = True       # RESTART_AFTER poses agreeing confirm it
-            self.tracks.last_pose_time[rows_restart] = times[restart]
+            self.tracks.last_pose_time[rows_restart] = self.tracks.last_seen_here[rows_restart] = times[restart]
         return keep
 
     def _start_tags(self, due, now):
@@ -412,5 +442,6 @@ class FusionEngine(object):
             self.bank.initialise([row], entry['z'][None], entry['R'][None])
             self.tracks.initialised[row] = True
             self.tracks.started_at[row] = now
-            self.tracks.filter_time[row] = self.tracks.last_measurement[row] = self.tracks.last_pose_time[row] = entry['time']
+            self.tracks.filter_time[row] = self.tracks.last_measurement[row] = entry['time']
+            self.tracks.last_pose_time[row] = self.tracks.last_seen_here[row] = entry['time']
         return due[keep]

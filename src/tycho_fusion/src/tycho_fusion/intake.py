@@ -6,10 +6,13 @@ import collections
 
 import numpy as np
 
-from tycho_common.checks import Problem
+from tycho_common.checks import Problem, listed
 from tycho_common.geometry import convex_polygon, inside_convex
 
 VIEW_MARGIN = 0.10   # m a pose may lie outside its camera's view: half a marker, and calibration error
+#: Poses one camera frame may hold: one per ID of the largest ArUco dictionary (4x4_1000). A larger
+#: message is refused unread, so that one message's cost stays bounded.
+MAX_FRAME_POSES = 1000
 
 Measurements = collections.namedtuple('Measurements', 'sensors tag_ids stamps frame_ids x y yaw covariances')
 Measurements.__doc__ = """Poses for FusionEngine.add_batch, k of each (covariances (k, 3, 3))."""
@@ -46,20 +49,33 @@ class CameraViews(object):
 
 def frame_measurements(sensor, msg, now, stamp_check, views, what):
     """(Measurements or None, [Problem]) of one TagPoses message from `sensor` received at `now`: the
-    whole frame is refused for a bad stamp, each pose outside the camera's view."""
+    whole frame is refused for a bad stamp or more than MAX_FRAME_POSES poses; an ID that appears
+    more than once in the frame (which of them is the tag?) and poses outside the camera's view are
+    dropped. At most one Problem per kind and message."""
     stamp = msg.header.stamp
     problem = stamp_check.problem(stamp.secs, stamp.nsecs, now, what)
     if problem:
         return None, [problem]
     k = len(msg.tags)
+    if k > MAX_FRAME_POSES:
+        return None, [Problem('too many poses', '%s: a frame of %d poses (at most %d: one per tag ID); refused'
+                              % (what, k, MAX_FRAME_POSES))]
     tag_ids = np.fromiter((t.id for t in msg.tags), np.int64, k)
     values = np.array([(t.x, t.y, t.yaw) for t in msg.tags], np.float64).reshape(k, 3)
     covariances = np.array([t.covariance for t in msg.tags], np.float64).reshape(k, 3, 3)
-    inside = views.inside(sensor, values[:, :2])
-    problems = [Problem('outside the view', '%s: tag %d at (%.3f, %.3f) m lies outside the camera\'s view; '
-                        'ignored' % (what, tag_ids[j], values[j, 0], values[j, 1]))
-                for j in np.flatnonzero(~inside)]
-    values, tag_ids, covariances = values[inside], tag_ids[inside], covariances[inside]
+    problems = []
+    unique, counts = np.unique(tag_ids, return_counts=True)
+    keep = ~np.isin(tag_ids, unique[counts > 1])
+    if not keep.all():
+        problems.append(Problem('repeated tag', '%s: tag %s more than once in one frame; all of its poses ignored'
+                                % (what, listed(tag_ids[~keep].tolist()))))
+    outside = keep & ~views.inside(sensor, values[:, :2])
+    if outside.any():
+        j = np.flatnonzero(outside)[0]
+        problems.append(Problem('outside the view', '%s: tag %s outside the camera\'s view (tag %d at (%.3f, %.3f) m); '
+                                'ignored' % (what, listed(tag_ids[outside].tolist()), tag_ids[j], values[j, 0], values[j, 1])))
+    keep &= ~outside
+    values, tag_ids, covariances = values[keep], tag_ids[keep], covariances[keep]
     k = len(tag_ids)
     return Measurements(np.full(k, sensor, np.int64), tag_ids, np.full(k, stamp.to_sec()),
                         [msg.header.frame_id] * k, values[:, 0], values[:, 1], values[:, 2], covariances), problems

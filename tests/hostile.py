@@ -190,9 +190,11 @@ class ScriptedPublisher(object):
     """A publisher of `topic` speaking TCPROS by hand, registered with the master: answers
     requestTopic, sends its connection header and then the given raw messages to its first subscriber
     (each: bytes, sent with a length prefix, or (claimed length, bytes) for a prefix that lies; or a
-    function returning them, called when the subscriber connects), `interval` s apart."""
+    function returning them, called when the subscriber connects), `interval` s apart. `claims`: the
+    caller id its connection header gives, when it lies about its name."""
 
-    def __init__(self, master_uri, topic, type_name, md5sum, messages, caller_id='/scripted_publisher', interval=0.0):
+    def __init__(self, master_uri, topic, type_name, md5sum, messages, caller_id='/scripted_publisher', interval=0.0,
+                 claims=None):
         self.messages, self.topic, self.caller_id, self.interval = messages, topic, caller_id, interval
         self.data = socket.socket()
         self.data.bind(('127.0.0.1', 0))
@@ -203,8 +205,10 @@ class ScriptedPublisher(object):
                                    'requestTopic')
         self.uri = 'http://127.0.0.1:%d/' % self.rpc.server_address[1]
         threading.Thread(target=self.rpc.serve_forever, daemon=True).start()
-        threading.Thread(target=self._serve, daemon=True).start()
-        self.header = tcpros_header({'callerid': caller_id, 'md5sum': md5sum, 'type': type_name, 'topic': topic})
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+        self.header = tcpros_header({'callerid': claims or caller_id, 'md5sum': md5sum, 'type': type_name,
+                                     'topic': topic})
         self.master = xmlrpc.client.ServerProxy(master_uri)
         self.master.registerPublisher(caller_id, topic, type_name, self.uri)
 
@@ -219,6 +223,10 @@ class ScriptedPublisher(object):
             connection.sendall(claimed.to_bytes(4, 'little') + payload)
             time.sleep(self.interval)   # a publisher's pace, on wall time
         self.connection = connection
+
+    def thread_alive(self):
+        """Whether it is still sending its messages."""
+        return self.thread.is_alive()
 
     def close(self):
         self.master.unregisterPublisher(self.caller_id, self.topic, self.uri)

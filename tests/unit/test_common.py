@@ -130,3 +130,32 @@ def test_serialized_messages_are_written_as_given_with_rospys_sequence_number():
     assert as_parts.header is None and bytes_of(as_parts) == bytes_of(tf)
     cls = serialized_class(Odometry)
     assert (cls._type, cls._md5sum, cls._full_text) == (Odometry._type, Odometry._md5sum, Odometry._full_text)
+
+
+def test_a_clock_that_goes_back_is_noticed_once():
+    from tycho_common.timeline import TimeLine
+    line = TimeLine(tolerance=0.5)
+    assert [line.went_back(t) for t in (10.0, 10.2, 9.9, 10.3)] == [None] * 4     # threads' jitter
+    assert line.went_back(2.0) == 10.3                                            # a second rosbag play
+    assert line.went_back(2.1) is None and line.went_back(1.9) is None
+
+
+def test_the_fusion_engine_starts_afresh_when_told():
+    import numpy as np
+    from tycho_fusion.config import fusion_config
+    from tycho_fusion.engine import FusionEngine
+    config = fusion_config({'frequency': 30.0, 'two_d_mode': True,
+                            'odom0': 'camera_0/odom', 'odom0_config': [True, True, False, False, False, True] + [False] * 9})
+    engine = FusionEngine(config, [3])
+    for k in range(10):
+        engine.add(0, 3, 100.0 + k / 15.0, 'odom', 1.0, 2.0, 0.0, np.eye(3) * 1e-6)
+        engine.tick(100.05 + k / 15.0)
+    engine.add(0, 3, 101.0, 'odom', 1.0, 2.0, 0.0, np.eye(3) * 1e-6)
+    assert engine.status() == ([3], []) and len(engine._queued) == 1
+    engine.reset()
+    assert engine.status() == ([], []) and not engine._queued and not len(engine.pending)
+    # The new time line is taken from its first frames on, stamps older than the old line's included.
+    for k in range(3):
+        assert engine.add(0, 3, 5.0 + k / 15.0, 'odom', 1.5, 2.0, 0.0, np.eye(3) * 1e-6) is None
+        estimates = engine.tick(5.05 + k / 15.0)
+    assert [e.tag_id for e in estimates] == [3] and abs(estimates[0].state[0] - 1.5) < 1e-6

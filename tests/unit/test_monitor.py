@@ -15,6 +15,16 @@ def test_rates_over_the_last_second_and_camera_levels():
         rate.add(10.0 + k / 15.0, 0.05)
     assert rate.rate(11.95) == 15.0 and abs(rate.mean(11.95) - 0.05) < 1e-12
     assert rate.rate(13.5) == 0.0 and rate.mean(13.5, 0.0) == 0.0
+    # The clock goes back (a second rosbag play --clock): the later time line is forgotten.
+    for k in range(15):
+        rate.add(13.0 + k / 15.0)
+    assert rate.rate(2.0) == 0.0
+    for k in range(15):
+        rate.add(2.0 + k / 15.0)
+    assert rate.rate(2.95) == 15.0 and len(rate.events) == 15
+    rate.add(3.0)
+    rate.add(0.5)                                  # back again, seen first by add
+    assert list(rate.events) == [(0.5, None)]
     assert camera_health(15.0, 15.0, 0.05, CAMERA) == (OK, 'tracking')
     assert camera_health(0.0, 0.0, 0.0, CAMERA) == (ERROR, 'no images')
     assert camera_health(5.0, 5.0, 0.05, CAMERA)[0] == ERROR

@@ -49,11 +49,17 @@ def image_problem(msg, what):
 #: How far a stamp may be from the receiving node's clock; one definition for every node.
 STAMP_PARAMS = (
     Param('max_stamp_future', 0.1, float, 's a stamp may be ahead of this node\'s clock (clock offset '
-          'between machines); later ones are refused: a stamp from the future would claim time to move',
-          non_negative),
+          'between machines; under /use_sim_time at least 0.5 s, as /clock may arrive after the messages); '
+          'later ones are refused: a stamp from the future would claim time to move', non_negative),
     Param('max_stamp_age', 5.0, float, 's a stamp may be behind this node\'s clock (camera and processing '
           'latency); older ones are refused', non_negative),
 )
+
+
+#: s the clock may trail the messages under simulated time: `rosbag play --clock` (or the simulator)
+#: sends /clock and the messages on separate connections, and on a loaded machine a node takes a
+#: message before the clock message sent ahead of it (0.1–0.25 s seen on two cores).
+SIM_CLOCK_LAG = 0.5
 
 
 class StampCheck(object):
@@ -63,8 +69,10 @@ class StampCheck(object):
         self.max_future, self.max_age = max_future, max_age
 
     @classmethod
-    def from_params(cls, params):
-        return cls(params['max_stamp_future'], params['max_stamp_age'])
+    def from_params(cls, params, simulated=False):
+        """From STAMP_PARAMS; `simulated` (the node runs on /use_sim_time) allows SIM_CLOCK_LAG ahead."""
+        future = params['max_stamp_future']
+        return cls(max(future, SIM_CLOCK_LAG) if simulated else future, params['max_stamp_age'])
 
     def problem(self, secs, nsecs, now, what):
         """Problem of the stamp (secs, nsecs) of `what` received at `now` (s, the node's clock)."""

@@ -14,16 +14,21 @@ WINDOW = 1.0     # s
 
 
 class EventRate(object):
-    """Events (with an optional value each) over the last `window` s."""
+    """Events (with an optional value each) over the last `window` s. When the clock goes back by more
+    than the window (a new `rosbag play --clock`), the events of the later time line are forgotten."""
 
     def __init__(self, window=WINDOW):
         self.window = window
         self.events = collections.deque()
 
     def add(self, t, value=None):
+        if self.events and t < self.events[-1][0] - self.window:
+            self.events.clear()
         self.events.append((t, value))
 
     def _recent(self, now):
+        if self.events and self.events[-1][0] > now + self.window:
+            self.events.clear()
         while self.events and self.events[0][0] < now - self.window:
             self.events.popleft()
         return [v for t, v in self.events if t <= now]
@@ -81,7 +86,7 @@ def start_diagnostics(rospy, hardware_id, task, fill, problems, period):
     updater = diagnostic_updater.Updater()
     updater.setHardwareID(hardware_id)
     updater.add(task, guarded(problems, 'diagnostics')(fill))
-    rospy.Timer(rospy.Duration(period), guarded(problems, 'diagnostics')(lambda event: updater.force_update()))
+    rospy.Timer(rospy.Duration(period), guarded(problems, 'diagnostics')(lambda event: updater.force_update()), reset=True)
     return updater
 
 

@@ -293,6 +293,11 @@ class FusionEngine(object):
         return ([self.tag_ids[r] for r in np.flatnonzero(tracked & ~self.tracks.frozen)],
                 [self.tag_ids[r] for r in np.flatnonzero(tracked & self.tracks.frozen)])
 
+    def reset(self):
+        """Forgets every track and every queued measurement (the clock went back)."""
+        self._drop(np.arange(len(self.tag_ids)))
+        self.pending, self._queued = np.zeros(0, _PENDING), []
+
     def _drop(self, rows):
         """Tags `rows` are no longer tracked: not published until a new track starts and is confirmed."""
         self.tracks.reset(rows)

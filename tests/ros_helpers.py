@@ -62,6 +62,15 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / float(os.sysconf('SC_CLK_TCK'))
 
 
+def memory_mb(pid, field='VmRSS'):
+    """Memory of process `pid` in MB from /proc: VmRSS (resident now) or VmHWM (its peak)."""
+    with open('/proc/%d/status' % pid) as stream:
+        for line in stream:
+            if line.startswith(field + ':'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
 def log_lines(path, start=0):
     """The lines of a launch log from line `start` on."""
     with open(path, errors='replace') as stream:

@@ -20,17 +20,9 @@ import time
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from ros_helpers import calibrated_sim_session, cpu_seconds, node_pid  # noqa: E402
+from ros_helpers import calibrated_sim_session, cpu_seconds, memory_mb, node_pid  # noqa: E402
 
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
-
-
-def rss_mb(pid):
-    with open('/proc/%d/status' % pid) as stream:
-        for line in stream:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return float('nan')
 
 
 def percentile(values, q):
@@ -74,12 +66,12 @@ def main():
         recorder.clear()
         del arrivals[:]
         cpu = {n: cpu_seconds(p) for n, p in pids.items()}
-        rss_start = {n: rss_mb(p) for n, p in pids.items()}
+        rss_start = {n: memory_mb(p) for n, p in pids.items()}
         start = time.time()
         time.sleep(args.seconds)
         wall = time.time() - start
         cpu = {n: (cpu_seconds(p) - cpu[n]) / wall for n, p in pids.items()}
-        rss_end = {n: rss_mb(p) for n, p in pids.items()}
+        rss_end = {n: memory_mb(p) for n, p in pids.items()}
         recorded = recorder.stop()
         waits = list(arrivals)
         for subscriber in latency:

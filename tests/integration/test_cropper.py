@@ -2,6 +2,7 @@
 against ground truth), image_cropped is served to whoever asks, an unusable crop file stops that camera
 with one clear line until the file is fixed, and the fusion still covers the robots the other cameras
 see."""
+import os
 import time
 
 import cv2
@@ -17,6 +18,7 @@ from tycho_sim.evaluation import tags_in_view, truth_by_stamp
 from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world
 
 pytestmark = pytest.mark.integration
+HERE = os.path.dirname(os.path.abspath(__file__))
 ROBOTS = 20
 HALF = [(0, 0), (700, 0), (900, 610), (700, 1219), (0, 1219)]          # camera 0: its left part, a pentagon
 BEYOND = [(-50, -50), (1700, -50), (1700, 1300), (-50, 1300)]          # camera 2: all of it, clamped
@@ -122,3 +124,54 @@ def test_trackers_see_only_their_region_and_a_broken_file_stops_only_its_camera(
                                              for m in recorded['/epuck_%d/odometry/filtered' % j])}
     print('robots camera 2 sees: %s; fused: %s' % (sorted(seen_by_2), sorted(fused)))
     assert seen_by_2 and seen_by_2 <= fused
+
+
+def hostile_crop_files():
+    """The crop files that once cost a tracker a minute and 400 MB, or ended it with a traceback."""
+    return [
+        ('200 000 vertices, 5 MB', ''.join('point_%d : [%d, %d]\n' % (k, k % 1600, k // 1600) for k in range(200000)),
+         'larger than 64 kB'),
+        ('a 401-digit coordinate', 'point_0: [%s, 2]\npoint_1: [150, 3]\npoint_2: [90, 110]\n' % ('9' * 401),
+         'point_0 must be [x, y]'),
+        ('lists nested 20 000 deep', 'point_0: %s1%s\n' % ('[' * 20000, ']' * 20000), 'deeper than 8 levels'),
+        ('1 500 vertices', ''.join('point_%d : [%d, %d]\n' % (k, k % 150, k % 97) for k in range(1500)),
+         '1500 vertices (at most 1000)'),
+    ]
+
+
+def test_large_or_deep_crop_files_are_refused_at_start_and_reload(ros, launch, tmp_path):
+    from std_msgs.msg import UInt32MultiArray
+    from ros_helpers import memory_mb, node_pid, publish_until, wait_for_log
+    from test_hostile_input import marker_image_message
+    from sensor_msgs.msg import Image
+    path = tmp_path / 'camera_0_cropper.yaml'
+    files = hostile_crop_files()
+    path.write_text(files[0][1])
+    recorder = TopicRecorder(ros, {'/camera_0/tracker/positions_stamped': UInt32MultiArray})
+    images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=2)
+    process = launch.start(None, os.path.join(HERE, 'launch', 'cropped_tracker.launch'), crop_dir=str(tmp_path))
+
+    def frame():
+        msg = marker_image_message(ros)
+        msg.header.stamp = ros.Time.now()
+        return msg
+    wait_for_log(process.log_path, 'markers on /camera_0/camera/image_rect_color', 60)
+    tracker = node_pid(ros, '/camera_0/tracker')
+    for k, (name, text, says) in enumerate(files):
+        if k:
+            path.write_text(text)                          # read again within a second
+        publish_until(images, frame, lambda: any(str(path) in line and says in line
+                                                 for line in log_lines(process.log_path)), 30, name)
+        assert not recorder.get('/camera_0/tracker/positions_stamped'), name
+    path.write_text(polygon_yaml([(0, 0), (159, 0), (159, 119), (0, 119)]))
+    publish_until(images, frame, lambda: any(23 in m.data[2::9] for m in recorder.get('/camera_0/tracker/positions_stamped')),
+                  30, 'positions once the file is fixed')
+    lines = log_lines(process.log_path)
+    peak = memory_mb(tracker, 'VmHWM')
+    print('tracker with hostile crop files: peak RSS %.0f MB, now %.0f MB' % (peak, memory_mb(tracker)))
+    assert peak < 250
+    assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
+    for name, _, says in files:
+        named = [line for line in lines if says in line]
+        assert 1 <= len(named) <= 4, (name, named)          # tracker and cropper, once each per kind
+    wait_for_log(process.log_path, 'cropper: ' + 'crop file %s' % path, 5)

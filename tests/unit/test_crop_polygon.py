@@ -66,6 +66,13 @@ def test_yaml_round_trip_in_the_original_schema(tmp_path):
     ('point_0: [1]\npoint_1: [5, 3]\npoint_2: [9, 7]\n', 'point_0 must be [x, y]'),
     ('point_0: [true, 2]\npoint_1: [5, 3]\npoint_2: [9, 7]\n', 'point_0 must be [x, y]'),
     ('point_0: "1, 2"\npoint_1: [5, 3]\npoint_2: [9, 7]\n', 'point_0 must be [x, y]'),
+    # Large or deep files, found by hostile testing: refused before or without unbounded work.
+    (''.join('point_%d : [%d, %d]\n' % (k, k % 1600, k // 1600) for k in range(200000)), 'larger than 64 kB'),
+    ('point_0: [%s, 2]\npoint_1: [5, 3]\npoint_2: [9, 7]\n' % ('9' * 401), 'point_0 must be [x, y]'),
+    ('point_0: %s1%s\n' % ('[' * 20000, ']' * 20000), 'deeper than 8 levels'),
+    (''.join('point_%d : [%d, %d]\n' % (k, k, k * k % 97) for k in range(1500)), '1500 vertices (at most 1000)'),
+    ('point_0: [1e300, 2]\npoint_1: [5, 3]\npoint_2: [9, 7]\n', 'point_0 must be [x, y]'),
+    ('point_0: "[[[["\npoint_1: [5, 3]\npoint_2: [9, 7]\n', 'point_0 must be [x, y]'),
 ])
 def test_broken_crop_files_name_the_file_and_the_command(tmp_path, text, says):
     path = tmp_path / 'camera_1_cropper.yaml'

@@ -3,15 +3,22 @@ original's schema, `point_<k>: [x, y]`) and its mask; what the tracker masks its
 cropper (tycho_cropper) writes and applies.
 
 A crop file is refused, with one line naming the file and the command that makes it, when it is
-missing, not YAML, not a mapping, has a vertex that is not two finite numbers, a gap in its numbering,
-fewer than three vertices or no area. Vertices outside the image are clamped to it (with a warning)."""
-import math
+missing, larger than MAX_FILE_BYTES or nested deeper than MAX_DEPTH (both checked before it is
+parsed: a parser's time and memory grow with them), not YAML, not a mapping, has more than
+MAX_VERTICES vertices, a vertex that is not two numbers within ±MAX_COORDINATE, a gap in its
+numbering, fewer than three vertices or no area. Vertices outside the image are clamped to it (with a
+warning)."""
 import os
 
 import numpy as np
 
 CALIBRATION_COMMAND = 'roslaunch tycho_launchers cropper_calibration.launch'
 KEY_PREFIX = 'point_'
+# Bounds far above any region of interest (the calibration writes a few dozen vertices, 25 bytes each).
+MAX_FILE_BYTES = 64 * 1024
+MAX_DEPTH = 8                 # nested [ ] / { }; a crop file has one level
+MAX_VERTICES = 1000
+MAX_COORDINATE = 1e6          # px
 
 
 class CropFileError(ValueError):
@@ -33,12 +40,35 @@ def polygon_area(vertices):
     return 0.5 * abs(float(np.dot(xs, np.roll(ys, -1)) - np.dot(ys, np.roll(xs, -1))))
 
 
+def _coordinate(v):
+    # Compared before any conversion: an integer of 400 digits is not a float.
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and -MAX_COORDINATE <= v <= MAX_COORDINATE
+
+
 def _vertex(key, value):
-    if (not isinstance(value, (list, tuple)) or len(value) < 2
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                       for v in value[:2])):
-        raise ValueError('%s must be [x, y], two numbers (pixels), not %r' % (key, value))
+    if not isinstance(value, (list, tuple)) or len(value) < 2 or not all(_coordinate(v) for v in value[:2]):
+        shown = repr(value)
+        raise ValueError('%s must be [x, y], two numbers (pixels, within ±%g), not %s'
+                         % (key, MAX_COORDINATE, shown if len(shown) <= 60 else shown[:60] + '…'))
     return int(round(value[0])), int(round(value[1]))
+
+
+def nesting_depth(text):
+    """The deepest nesting of YAML flow collections ([ ] and { }) in `text`, quoted text aside."""
+    depth = deepest = 0
+    quote = None
+    for char in text:
+        if quote:
+            if char == quote:
+                quote = None
+        elif char in '"\'':
+            quote = char
+        elif char in '[{':
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in ']}':
+            depth -= 1
+    return deepest
 
 
 def vertices_from_mapping(mapping):
@@ -51,6 +81,8 @@ def vertices_from_mapping(mapping):
         suffix = str(key)[len(KEY_PREFIX):]
         if str(key).startswith(KEY_PREFIX) and suffix.isdigit():
             numbered[int(suffix)] = _vertex(key, value)
+    if len(numbered) > MAX_VERTICES:
+        raise ValueError('%d vertices (at most %d)' % (len(numbered), MAX_VERTICES))
     missing = [k for k in range(len(numbered)) if k not in numbered]
     if missing:
         raise ValueError('point_%d is missing (the vertices are point_0, point_1, … without gaps)' % missing[0])
@@ -66,12 +98,21 @@ def load_polygon(path):
     import yaml
     fix = 'make it with `%s`, or run without crop:=true' % CALIBRATION_COMMAND
     try:
-        with open(path) as stream:
-            mapping = yaml.safe_load(stream)
+        with open(path, 'rb') as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
     except (IOError, OSError) as error:
         raise CropFileError('crop file %s cannot be read (%s): %s' % (path, error.strerror or error, fix))
-    except yaml.YAMLError as error:
-        raise CropFileError('crop file %s is not YAML (%s): %s' % (path, str(error).replace('\n', ' '), fix))
+    if len(data) > MAX_FILE_BYTES:
+        raise CropFileError('crop file %s is larger than %d kB, far more than a region of interest needs: %s'
+                            % (path, MAX_FILE_BYTES // 1024, fix))
+    text = data.decode('utf-8', 'replace')
+    if nesting_depth(text) > MAX_DEPTH:
+        raise CropFileError('crop file %s nests lists deeper than %d levels, not a region of interest: %s'
+                            % (path, MAX_DEPTH, fix))
+    try:
+        mapping = yaml.safe_load(text)
+    except (yaml.YAMLError, RecursionError, ValueError) as error:
+        raise CropFileError('crop file %s is not YAML (%s): %s' % (path, str(error).replace('\n', ' ')[:200], fix))
     try:
         return vertices_from_mapping(mapping)
     except ValueError as error:

@@ -189,13 +189,15 @@ def tcpros_header(fields):
 class ScriptedPublisher(object):
     """A publisher of `topic` speaking TCPROS by hand, registered with the master: answers
     requestTopic, sends its connection header and then the given raw messages to its first subscriber
-    (each: bytes, sent with a length prefix, or (claimed length, bytes) for a prefix that lies; or a
-    function returning them, called when the subscriber connects), `interval` s apart. `claims`: the
-    caller id its connection header gives, when it lies about its name."""
+    (each: bytes, sent with a length prefix; (claimed length, bytes) for a prefix that lies; a bytearray,
+    sent as it is, without a prefix: part of a message; or a function returning them, called when the
+    subscriber connects), `interval` s apart; `sent` counts them. `claims`: the caller id its connection
+    header gives, when it lies about its name. Once the subscriber hangs up, it stops sending."""
 
     def __init__(self, master_uri, topic, type_name, md5sum, messages, caller_id='/scripted_publisher', interval=0.0,
                  claims=None):
         self.messages, self.topic, self.caller_id, self.interval = messages, topic, caller_id, interval
+        self.sent = 0
         self.data = socket.socket()
         self.data.bind(('127.0.0.1', 0))
         self.data.listen(4)
@@ -218,17 +220,27 @@ class ScriptedPublisher(object):
         while length > 0:
             length -= len(connection.recv(length))
         connection.sendall(self.header)
-        for message in self.messages() if callable(self.messages) else self.messages:
-            claimed, payload = message if isinstance(message, tuple) else (len(message), message)
-            connection.sendall(claimed.to_bytes(4, 'little') + payload)
-            time.sleep(self.interval)   # a publisher's pace, on wall time
         self.connection = connection
+        try:
+            for message in self.messages() if callable(self.messages) else self.messages:
+                if isinstance(message, bytearray):
+                    connection.sendall(message)
+                else:
+                    claimed, payload = message if isinstance(message, tuple) else (len(message), message)
+                    connection.sendall(claimed.to_bytes(4, 'little') + payload)
+                self.sent += 1
+                time.sleep(self.interval)   # a publisher's pace, on wall time
+        except OSError:
+            pass                            # the subscriber hung up
 
     def thread_alive(self):
         """Whether it is still sending its messages."""
         return self.thread.is_alive()
 
     def close(self):
+        """Gone, as a killed publisher: unregistered, its sockets closed."""
         self.master.unregisterPublisher(self.caller_id, self.topic, self.uri)
         self.rpc.shutdown()
         self.data.close()
+        if getattr(self, 'connection', None) is not None:
+            self.connection.close()

@@ -195,3 +195,69 @@ def test_malformed_images_are_skipped_and_tracking_goes_on(ros, launch, tmp_path
         publisher.close()
     recorder.stop()
     assert process.poll() is None
+
+
+def misbehaving_publishers(ros):
+    """What a publisher that took over a camera's topic once sent (name, messages, interval s): none of
+    it a usable image, all of it on a connection that stays open."""
+    from sensor_msgs.msg import Image
+    good = serialised(tag_image(ros, 7))
+    wrong_size = Image(height=1220, width=1620, encoding='mono8', step=1620, data=bytes(1000))
+    wrong_size.header.stamp = ros.Time.now()
+    huge = Image(height=8000, width=8200, encoding='mono8', step=8200)
+    huge.header.stamp = ros.Time.now()
+    huge.data = bytes(8200 * 8000)                                            # 65.6 MB
+    huge_bytes = serialised(huge)
+    return [
+        ('a length field that lies', lambda: [(10 * 1000 * 1000, good)], 0.0),
+        ('a message one byte a second', lambda: [(len(good), good[:1])] + [bytearray(good[k:k + 1])
+                                                                            for k in range(1, 30)], 1.0),
+        ('garbage', lambda: [bytes(np.random.default_rng(k).integers(0, 256, 5000, np.uint8)) for k in range(40)], 0.1),
+        ('width × height not the data', lambda: [serialised(wrong_size)] * 40, 0.1),
+        ('65 MB images', lambda: [huge_bytes] * 10, 0.3),
+    ]
+
+
+def test_a_misbehaving_publisher_never_keeps_the_camera_out(ros, launch, tmp_path):
+    """The camera's connection drops, a publisher that sends nothing usable is the topic's only one; the
+    camera comes back: its images are tracked again within IDLE_SWITCH (and a little), whatever the
+    other sends, and the tracker's memory stays bounded."""
+    import rosgraph
+    from sensor_msgs.msg import Image
+    from ros_helpers import memory_mb, node_pid
+    process, recorder = start_tracker(ros, launch, tmp_path)
+    pid = node_pid(ros, '/camera_0/tracker')
+    steady = None
+    taken = {}
+    for name, messages, interval in misbehaving_publishers(ros):
+        intruder = ScriptedPublisher(rosgraph.get_master_uri(), IMAGES, Image._type, Image._md5sum, messages,
+                                     caller_id='/intruder', interval=interval)
+        wait_for(lambda: intruder.sent >= 1, 60, '%s to be sent' % name)      # the topic's only publisher
+        images = ros.Publisher(IMAGES, Image, queue_size=5)
+        camera = Camera(ros, images, 23)
+        try:
+            back = ros.get_time()
+            recorder.wait_until(lambda m: any(tuple(p.data[:2]) in camera.sent for p in m[POSITIONS]),
+                                IDLE_SWITCH + 20, 'the camera back beside %s' % name)
+            taken[name] = ros.get_time() - back
+        finally:
+            camera.stop()
+            images.unregister()                    # the camera's connection drops again
+            intruder.close()
+        steady = memory_mb(pid) if steady is None else steady
+        recorder.clear()
+    # The camera goes on alone.
+    images = ros.Publisher(IMAGES, Image, queue_size=5)
+    camera = Camera(ros, images, 23)
+    try:
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 20, 30, 'the camera alone')
+    finally:
+        camera.stop()
+    final = memory_mb(pid)
+    print('camera tracked again after: %s; tracker RSS %.0f MB after the first, %.0f MB at the end, peak %.0f MB'
+          % (', '.join('%s %.1f s' % item for item in taken.items()), steady, final, memory_mb(pid, 'VmHWM')))
+    assert all(seconds < IDLE_SWITCH + 3.0 for seconds in taken.values()), taken
+    # Bounded: what stays is at most one oversized message's worth (it grew by 230 MB, for good, before).
+    assert final < steady + 80
+    assert process.poll() is None
+    assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]

@@ -17,7 +17,7 @@ def test_images_of_every_broken_shape_are_refused_with_the_reason():
     assert image_problem(image(), 'tracker') is None
     assert image_problem(image('bgr8'), 'tracker') is None
     cases = {'image size': [image(width=0, step=640, length=307200),      # the image that killed the tracker
-                            image(height=0), image(width=20000)],
+                            image(height=0), image(width=20000), image(width=8000, height=8000, length=0)],
              'image step': [image('bgr8', step=640)],
              'image data': [image(length=100), image(length=640 * 480 + 1)],
              'image encoding': [image('32FC1'), image('no_such_encoding')]}

@@ -159,3 +159,20 @@ def test_the_fusion_engine_starts_afresh_when_told():
         assert engine.add(0, 3, 5.0 + k / 15.0, 'odom', 1.5, 2.0, 0.0, np.eye(3) * 1e-6) is None
         estimates = engine.tick(5.05 + k / 15.0)
     assert [e.tag_id for e in estimates] == [3] and abs(estimates[0].state[0] - 1.5) < 1e-6
+
+
+def test_free_memory_goes_back_to_the_kernel_after_an_oversized_message():
+    from tycho_common.memory import OversizeTrim
+    clock, released = [0.0], []
+    trim = OversizeTrim(threshold=100, linger=5.0, period=1.0, release=lambda: released.append(clock[0]),
+                        clock=lambda: clock[0])
+    for size in (50, 60):
+        trim.seen(size)
+    assert released == []
+    trim.seen(1000)                      # still referenced while it is being handled: nothing yet
+    assert released == []
+    for _ in range(80):                  # 15 frames a second
+        clock[0] += 1 / 15.0
+        trim.seen(50)
+    assert released[0] == 1 / 15.0 and len(released) in (4, 5) and released[-1] <= 5.0
+    assert all(1.0 <= b - a < 1.1 for a, b in zip(released, released[1:]))

@@ -26,6 +26,7 @@ IMAGE_ENCODINGS = {
     'bayer_rggb16': 2, 'bayer_bggr16': 2, 'bayer_gbrg16': 2, 'bayer_grbg16': 2,
 }
 MAX_IMAGE_SIDE = 16384   # px; far above any camera here (1620 × 1220), far below what exhausts memory
+MAX_IMAGE_PIXELS = 4096 * 4096   # twice a 4K camera's; one frame of 8000 × 8000 would cost a second to search
 
 
 def image_problem(msg, what):
@@ -39,6 +40,8 @@ def image_problem(msg, what):
                        '(any of %s)' % (skipped, ', '.join(sorted(IMAGE_ENCODINGS))))
     if not (0 < msg.width <= MAX_IMAGE_SIDE and 0 < msg.height <= MAX_IMAGE_SIDE):
         return Problem('image size', '%s: width and height must be 1 … %d' % (skipped, MAX_IMAGE_SIDE))
+    if msg.width * msg.height > MAX_IMAGE_PIXELS:
+        return Problem('image size', '%s: more than %d pixels' % (skipped, MAX_IMAGE_PIXELS))
     if msg.step < msg.width * depth:
         return Problem('image step', '%s: step is below width × %d bytes per pixel' % (skipped, depth))
     if len(msg.data) != msg.step * msg.height:

@@ -67,20 +67,21 @@ def image_fields(view):
 
 class ImageView(genpy.Message):
     """A received sensor_msgs/Image: the fields of the message, `data` a read-only view of the bytes
-    rospy received, `problem` None or why the bytes are not an Image (then the
-    other fields are left as they were)"""
+    rospy received, `size` the bytes of the message, `problem` None or why the bytes are not an Image
+    (then the other fields are left as they were)"""
     _type = Image._type
     _md5sum = Image._md5sum
     _full_text = Image._full_text
     _has_header = True
-    __slots__ = ['header', 'height', 'width', 'encoding', 'is_bigendian', 'step', 'data', 'problem']
-    _slot_types = ['std_msgs/Header', 'uint32', 'uint32', 'string', 'uint8', 'uint32', 'uint8[]', 'object']
+    __slots__ = ['header', 'height', 'width', 'encoding', 'is_bigendian', 'step', 'data', 'size', 'problem']
+    _slot_types = ['std_msgs/Header', 'uint32', 'uint32', 'string', 'uint8', 'uint32', 'uint8[]', 'object', 'object']
 
     def __init__(self):
         self.header, self.height, self.width, self.encoding = Header(0, Stamp(0, 0), ''), 0, 0, ''
-        self.is_bigendian, self.step, self.data, self.problem = 0, 0, b'', None
+        self.is_bigendian, self.step, self.data, self.size, self.problem = 0, 0, b'', 0, None
 
     def deserialize(self, data):
+        self.size = len(data)
         try:
             (self.header, self.height, self.width, self.encoding, self.is_bigendian, self.step,
              self.data) = image_fields(memoryview(data))

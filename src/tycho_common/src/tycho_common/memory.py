@@ -5,22 +5,66 @@ returns them on free, so every frame pays a page fault for each 4 kB it touches:
 tracker, 4 500 faults and about 15 ms of CPU per 1620 × 1220 frame, a third of its cost. Raising
 the thresholds makes glibc keep and reuse those blocks; the process then holds on to its peak
 working set (a few frames' worth), which is what a tracker needs again for the next frame anyway.
+
+A message far above a frame (a 65 MB image, refused) would leave its blocks held that way for good:
+OversizeTrim hands the free memory back to the kernel once such a message is gone.
 """
 import ctypes
 import ctypes.util
+import threading
+import time
 
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3      # mallopt parameters (malloc.h)
 MMAP_THRESHOLD = 32 * 1024 * 1024                # glibc's largest allowed value on 64-bit machines
 TRIM_THRESHOLD = 256 * 1024 * 1024
 
 
+def _libc_function(name):
+    try:
+        return getattr(ctypes.CDLL(ctypes.util.find_library('c')), name)
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
 def keep_freed_memory():
     """Sets glibc's malloc to keep freed blocks below 32 MB for reuse; True when it did (False on a
     C library without mallopt: nothing changes)."""
-    name = ctypes.util.find_library('c')
-    try:
-        libc = ctypes.CDLL(name)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError, TypeError):
+    mallopt = _libc_function('mallopt')
+    if mallopt is None:
         return False
     return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+
+
+def release_freed_memory():
+    """Hands the memory that free blocks hold back to the kernel (every arena: glibc's malloc_trim);
+    False on a C library without it."""
+    trim = _libc_function('malloc_trim')
+    if trim is None:
+        return False
+    trim(0)
+    return True
+
+
+class OversizeTrim(object):
+    """seen(size) for each message received: for `linger` s after one of more than `threshold` bytes,
+    the free memory goes back to the kernel at most once every `period` s, at the next messages (the
+    large one's buffers are freed after it, and a connection's partial one when it closes)."""
+
+    def __init__(self, threshold=MMAP_THRESHOLD, linger=5.0, period=1.0, release=release_freed_memory,
+                 clock=time.monotonic):
+        self.threshold, self.linger, self.period = threshold, linger, period
+        self.release, self.clock = release, clock
+        self.until = self.last = -float('inf')
+        self._lock = threading.Lock()
+
+    def seen(self, size):
+        now = self.clock()
+        with self._lock:
+            if size > self.threshold:
+                self.until = now + self.linger
+                return
+            due = now <= self.until and now - self.last >= self.period
+            if due:
+                self.last = now
+        if due:
+            self.release()

@@ -261,3 +261,36 @@ def test_a_misbehaving_publisher_never_keeps_the_camera_out(ros, launch, tmp_pat
     assert final < steady + 80
     assert process.poll() is None
     assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]
+
+
+def test_a_killed_publisher_is_left_quietly_and_shutdown_leaves_no_subscriber(ros, launch, tmp_path, roscore):
+    import rosgraph
+    from sensor_msgs.msg import Image
+    from tycho_common.master import topic_publishers
+    process, recorder = start_tracker(ros, launch, tmp_path)
+    # The camera driver in a process of its own, killed: the master still lists it as a publisher.
+    driver = subprocess.Popen(['rostopic', 'pub', '-r', '10', '__name:=doomed_camera', IMAGES, 'sensor_msgs/Image',
+                               '{header: {stamp: now}, height: 1, width: 1, encoding: mono8, step: 1, data: [9]}'],
+                              env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    recorder.wait_until(lambda m: len(m[POSITIONS]) >= 3, 60, 'the driver\'s images')
+    driver.kill()
+    driver.wait()
+    assert '/doomed_camera' in topic_publishers(rosgraph.get_master_uri(), '/tycho_tests')[IMAGES]
+    start = len(log_lines(process.log_path))
+    images = ros.Publisher(IMAGES, Image, queue_size=5)
+    camera = Camera(ros, images, 23)
+    try:
+        recorder.wait_until(lambda m: any(tuple(p.data[:2]) in camera.sent for p in m[POSITIONS]), IDLE_SWITCH + 10,
+                            'the new camera\'s images')
+        # 25 s of the new camera's frames (the tracker retried the dead one every 10 s before).
+        recorder.clear()
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 250, 60, '250 frames of the new camera')
+    finally:
+        camera.stop()
+    # At most: the new camera refused while the dead one might still send (IDLE_SWITCH), then taken.
+    about_the_dead = [line for line in log_lines(process.log_path, start) if 'doomed_camera' in line]
+    assert len(about_the_dead) <= 2 and 'now taking' in about_the_dead[-1], about_the_dead
+    assert not [line for line in log_lines(process.log_path, start) if 'refused' in line.lower() and 'connect' in line.lower()]
+    launch.stop_all()
+    subscribers = dict(rosgraph.Master('/tycho_tests').getSystemState()[1])
+    assert '/camera_0/tracker' not in subscribers.get(IMAGES, []), 'a subscriber left at the master after shutdown'

@@ -137,3 +137,138 @@ def test_a_bag_left_active_is_reindexed(ros, tmp_path):
     with rosbag.Bag(path) as bag:
         assert bag.get_message_count('/camera_2/camera/image_rect_color') >= 40
     assert sorted(os.listdir(str(tmp_path))) == ['killed.bag', 'killed.bag.log']
+
+
+class DataSource(object):
+    """What there is to record: a String on /tycho_test/data 20 times a second, until stop()."""
+
+    def __init__(self, ros):
+        import threading
+        from std_msgs.msg import String
+        self.publisher = ros.Publisher('/tycho_test/data', String, queue_size=10)
+        self.stopped = threading.Event()
+        self.thread = threading.Thread(target=self._run, args=(String,), daemon=True)
+        self.thread.start()
+
+    def _run(self, String):
+        while not self.stopped.wait(0.05):                # 20 a second, on wall time
+            self.publisher.publish(String('data'))
+
+    def stop(self):
+        self.stopped.set()
+        self.thread.join()
+
+
+@pytest.fixture
+def recorder_alone(ros, launch, tmp_path):
+    """recorder.launch recording one topic of the test's (no cameras, no compressors): (process,
+    state recorder, /argos3/status publisher)."""
+    from std_msgs.msg import String
+    states = state_recorder(ros)
+    source = DataSource(ros)
+    process = launch.start('tycho_launchers', 'recorder.launch', output_dir=str(tmp_path), video='false',
+                           compress='false', min_free_gb=0, summary_topics="['/tycho_test/data']")
+    status = ros.Publisher('/argos3/status', String, queue_size=1000)
+    try:
+        wait_for_subscribers(status)
+        wait_state(states, 'idle', 60)
+        yield process, states, status
+    finally:
+        source.stop()
+
+
+def recordings(states):
+    """The distinct summary bags the recorder reported recording, in order."""
+    bags = []
+    for msg in states.get('/recorder/state'):
+        if msg.state == 'recording' and msg.bags and msg.bags[0] not in bags:
+            bags.append(msg.bags[0])
+    return bags
+
+
+def test_a_quick_restart_is_recorded_and_a_killed_recorder_comes_back(ros, recorder_alone, tmp_path):
+    from std_msgs.msg import String
+    from ros_helpers import node_pid
+    process, states, status = recorder_alone
+    status.publish(String('Started'))
+    wait_state(states, 'recording', 60)
+    # The experiment restarted at once: Stopped, then Started 0.2 s later.
+    status.publish(String('Stopped'))
+    time.sleep(0.2)                                       # ARGoS's pace, on wall time
+    status.publish(String('Started'))
+    wait_for(lambda: len(recordings(states)) == 2, 60, 'a second recording')
+    assert states.get('/recorder/state')[-1].state == 'recording'
+    status.publish(String('Stopped'))
+    wait_state(states, 'idle', 60)
+    first, second = recordings(states)
+    assert first != second and os.path.exists(first) and os.path.exists(second)
+
+    # kill -9: roslaunch starts the recorder again, and the next Started is recorded.
+    pid = node_pid(ros, '/recorder')
+    os.kill(pid, 9)
+    wait_for(lambda: _pid_or_none(ros, '/recorder') not in (None, pid), 60, 'the recorder respawned')
+    wait_for_subscribers(status)
+    wait_state(states, 'idle', 60)
+    status.publish(String('Started'))
+    wait_for(lambda: len(recordings(states)) == 3, 60, 'a recording after the respawn')
+    status.publish(String('Stopped'))
+    wait_state(states, 'idle', 60)
+    assert not glob.glob(str(tmp_path / '*.active'))
+
+
+def _pid_or_none(ros, name):
+    from ros_helpers import node_pid
+    try:
+        return node_pid(ros, name)
+    except Exception:                                     # not registered (yet), or gone
+        return None
+
+
+def test_a_status_flood_collapses_and_the_services_answer(ros, recorder_alone):
+    import rospy
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    process, states, status = recorder_alone
+    start_line = len(open(process.log_path).read().splitlines())
+    stop_service = rospy.ServiceProxy('/recorder/stop', Trigger)
+    stop_service.wait_for_service(30)
+    latencies, stop_flood = [], []
+
+    def flood():
+        k, begin = 0, time.time()
+        while not stop_flood:
+            status.publish(String(('Started', 'Stopped', 'Bogus')[k % 3]))
+            k += 1
+            ahead = begin + k / 1000.0 - time.time()
+            if ahead > 0:
+                time.sleep(ahead)                         # 1 000 messages a second, on wall time
+    import threading
+    thread = threading.Thread(target=flood, daemon=True)
+    thread.start()
+    flood_start = time.time()
+    try:
+        for _ in range(10):
+            asked = time.time()
+            stop_service()
+            latencies.append(time.time() - asked)
+            time.sleep(0.5)                               # a user's pace, on wall time
+    finally:
+        stop_flood.append(True)
+        thread.join()
+    flood_end = time.time()
+    status.publish(String('Stopped'))                     # the flood's last meaning: stopped
+    wait_state(states, 'idle', 60)
+    settled = time.time() - flood_end
+    made = recordings(states)
+    # Idle it stays: a later request is the next thing that happens.
+    status.publish(String('Started'))
+    wait_for(lambda: len(recordings(states)) == len(made) + 1, 60, 'the recording after the flood')
+    status.publish(String('Stopped'))
+    wait_state(states, 'idle', 60)
+    lines = open(process.log_path).read().splitlines()[start_line:]
+    recorder_lines = [line for line in lines if '[recorder-' not in line and ('WARN' in line or 'INFO' in line)]
+    print('flood of 1 000 status messages a second for %.1f s: ~stop answered in at most %.0f ms, %d recordings, '
+          'idle %.1f s after the flood, %d log lines' % (flood_end - flood_start, max(latencies) * 1e3, len(made),
+                                                         settled, len(recorder_lines)))
+    assert max(latencies) < 1.0 and settled < 10.0
+    assert len(recorder_lines) <= 3 * 21 + 10

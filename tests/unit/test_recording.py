@@ -12,6 +12,10 @@ def test_both_bags_share_one_timestamp():
     summary, video = bag_paths('/data', time.strptime('2026-12-15 10:20:59', '%Y-%m-%d %H:%M:%S'))
     assert summary == '/data/tycho-experiment-20261215-102059-summary.bag'
     assert video == '/data/tycho-experiment-20261215-102059-video.bag'
+    # A second experiment in the same second: numbered, never the first one's bags.
+    taken = {summary, video + '.active', '/data/tycho-experiment-20261215-102059-2-video.bag'}
+    again = bag_paths('/data', time.strptime('2026-12-15 10:20:59', '%Y-%m-%d %H:%M:%S'), exists=taken.__contains__)
+    assert again == ('/data/tycho-experiment-20261215-102059-3-summary.bag', '/data/tycho-experiment-20261215-102059-3-video.bag')
 
 
 def test_default_topics_are_the_originals_and_what_the_aruco_analysis_needs():

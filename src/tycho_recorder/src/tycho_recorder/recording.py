@@ -25,11 +25,19 @@ VIDEO_TOPICS = ['/camera_2/camera/image_rect_color', '/camera_([0-9]+)/camera/ca
 _PR_SET_PDEATHSIG = 1
 
 
-def bag_paths(directory, when, prefix='tycho-experiment'):
+def bag_paths(directory, when, prefix='tycho-experiment', exists=os.path.exists):
     """(summary, video) bag paths in `directory` for a recording started at `when` (time.struct_time):
-    one timestamp for both (the original took two and could differ by a second)."""
+    one timestamp for both (the original took two and could differ by a second), and a number after
+    it (-2, -3, …) when bags of that second exist already: an experiment restarted within the second
+    never overwrites the one before."""
     stamp = time.strftime('%Y%m%d-%H%M%S', when)
-    return tuple(os.path.join(directory, '%s-%s-%s.bag' % (prefix, stamp, kind)) for kind in ('summary', 'video'))
+    number = 1
+    while True:
+        name = stamp if number == 1 else '%s-%d' % (stamp, number)
+        paths = tuple(os.path.join(directory, '%s-%s-%s.bag' % (prefix, name, kind)) for kind in ('summary', 'video'))
+        if not any(exists(path) or exists(path + '.active') for path in paths):
+            return paths
+        number += 1
 
 
 def matching(patterns, topics):

@@ -94,7 +94,7 @@ def test_crop_source_builds_each_mask_once_and_follows_the_file(tmp_path):
     path = tmp_path / 'crop.yaml'
     source = CropSource(str(path), recheck=1.0)
     mask, problem, warning = source.mask((70, 80), now=0.0)
-    assert mask is None and 'cannot be read' in problem
+    assert mask is None and 'cannot be read' in problem.text and problem.kind == 'crop file unreadable'
     path.write_text(polygon_yaml(SQUARE))
     assert source.mask((70, 80), now=0.5)[1] is not None          # not re-read within `recheck`
     mask, problem, warning = source.mask((70, 80), now=1.5)
@@ -109,7 +109,7 @@ def test_crop_source_builds_each_mask_once_and_follows_the_file(tmp_path):
     path.write_text(polygon_yaml([(100, 100), (200, 100), (150, 200)]))          # wholly outside the image
     os.utime(str(path), ns=(2 * 10 ** 18, 2 * 10 ** 18))
     mask, problem, warning = source.mask((70, 80), now=4.5)
-    assert mask is None and 'no area' in problem and CALIBRATION_COMMAND in problem
+    assert mask is None and 'no area' in problem.text and CALIBRATION_COMMAND in problem.text
 
 
 def test_session_adds_undoes_and_closes_only_with_three_vertices():
@@ -149,4 +149,4 @@ def test_crop_blacks_out_and_warns_once_per_new_warning(tmp_path):
     assert source.crop(image, 0.2, warnings.append)[0] is not None and len(warnings) == 1
     path.unlink()
     cropped, problem = CropSource(str(path)).crop(image, 0.0, warnings.append)
-    assert cropped is None and 'cannot be read' in problem
+    assert cropped is None and 'cannot be read' in problem.text

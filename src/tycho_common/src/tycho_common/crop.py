@@ -12,6 +12,8 @@ import os
 
 import numpy as np
 
+from tycho_common.checks import Problem
+
 CALIBRATION_COMMAND = 'roslaunch tycho_launchers cropper_calibration.launch'
 KEY_PREFIX = 'point_'
 # Bounds far above any region of interest (the calibration writes a few dozen vertices, 25 bytes each).
@@ -22,7 +24,12 @@ MAX_COORDINATE = 1e6          # px
 
 
 class CropFileError(ValueError):
-    """A crop file that cannot be used; the text names the file and the fix."""
+    """A crop file that cannot be used; the text names the file and the fix, `kind` (a fixed name, for
+    rate-limited logs: each kind of mistake is said at once) what is wrong."""
+
+    def __init__(self, text, kind):
+        ValueError.__init__(self, text)
+        self.kind = kind
 
 
 def polygon_problem(vertices):
@@ -81,8 +88,6 @@ def vertices_from_mapping(mapping):
         suffix = str(key)[len(KEY_PREFIX):]
         if str(key).startswith(KEY_PREFIX) and suffix.isdigit():
             numbered[int(suffix)] = _vertex(key, value)
-    if len(numbered) > MAX_VERTICES:
-        raise ValueError('%d vertices (at most %d)' % (len(numbered), MAX_VERTICES))
     missing = [k for k in range(len(numbered)) if k not in numbered]
     if missing:
         raise ValueError('point_%d is missing (the vertices are point_0, point_1, … without gaps)' % missing[0])
@@ -101,22 +106,28 @@ def load_polygon(path):
         with open(path, 'rb') as stream:
             data = stream.read(MAX_FILE_BYTES + 1)
     except (IOError, OSError) as error:
-        raise CropFileError('crop file %s cannot be read (%s): %s' % (path, error.strerror or error, fix))
+        raise CropFileError('crop file %s cannot be read (%s): %s' % (path, error.strerror or error, fix),
+                            'crop file unreadable')
     if len(data) > MAX_FILE_BYTES:
         raise CropFileError('crop file %s is larger than %d kB, far more than a region of interest needs: %s'
-                            % (path, MAX_FILE_BYTES // 1024, fix))
+                            % (path, MAX_FILE_BYTES // 1024, fix), 'crop file too large')
     text = data.decode('utf-8', 'replace')
     if nesting_depth(text) > MAX_DEPTH:
         raise CropFileError('crop file %s nests lists deeper than %d levels, not a region of interest: %s'
-                            % (path, MAX_DEPTH, fix))
+                            % (path, MAX_DEPTH, fix), 'crop file too deep')
     try:
         mapping = yaml.safe_load(text)
     except (yaml.YAMLError, RecursionError, ValueError) as error:
-        raise CropFileError('crop file %s is not YAML (%s): %s' % (path, str(error).replace('\n', ' ')[:200], fix))
+        raise CropFileError('crop file %s is not YAML (%s): %s' % (path, str(error).replace('\n', ' ')[:200], fix),
+                            'crop file not YAML')
+    count = sum(str(key).startswith(KEY_PREFIX) for key in mapping) if isinstance(mapping, dict) else 0
+    if count > MAX_VERTICES:
+        raise CropFileError('crop file %s: %d vertices (at most %d): %s' % (path, count, MAX_VERTICES, fix),
+                            'crop file too many vertices')
     try:
         return vertices_from_mapping(mapping)
     except ValueError as error:
-        raise CropFileError('crop file %s: %s: %s' % (path, error, fix))
+        raise CropFileError('crop file %s: %s: %s' % (path, error, fix), 'crop file polygon')
 
 
 def polygon_yaml(vertices):
@@ -170,16 +181,16 @@ class CropSource(object):
         try:
             self._vertices, self._problem = load_polygon(self.path), None
         except CropFileError as error:
-            self._vertices, self._problem = None, str(error)
+            self._vertices, self._problem = None, Problem(error.kind, str(error))
 
     def file_problem(self, now):
-        """Why the file cannot be used (the image aside), or None."""
+        """The Problem (kind, text) of a file that cannot be used (the image aside), or None."""
         self._refresh(now)
         return self._problem
 
     def mask(self, shape, now):
         """(mask of an image of `shape` (h, w) or (h, w, channels) — same shape, 255 inside — or None,
-        problem text or None, warning text or None)."""
+        Problem or None, warning text or None)."""
         self._refresh(now)
         if self._vertices is None:
             return None, self._problem, None
@@ -194,8 +205,8 @@ class CropSource(object):
             problem = polygon_problem(clamped)
             if problem:
                 self._cache = None
-                return None, 'crop file %s, inside the %d × %d image: %s; make it again with `%s`' % (
-                    self.path, width, height, problem, CALIBRATION_COMMAND), None
+                return None, Problem('crop file polygon', 'crop file %s, inside the %d × %d image: %s; make it again '
+                                     'with `%s`' % (self.path, width, height, problem, CALIBRATION_COMMAND)), None
             mask = polygon_mask(clamped, width, height)
             if len(shape) == 3:
                 mask = np.repeat(mask[:, :, None], shape[2], axis=2)
@@ -203,7 +214,7 @@ class CropSource(object):
         return cache[2], None, cache[3]
 
     def checked_mask(self, shape, now, warn):
-        """(mask of an image of `shape`, None), or (None, problem text) when the file cannot be used;
+        """(mask of an image of `shape`, None), or (None, Problem) when the file cannot be used;
         warn(text) once for each new warning (vertices moved into the image)."""
         mask, problem, warning = self.mask(shape, now)
         if problem:
@@ -214,8 +225,8 @@ class CropSource(object):
         return mask, None
 
     def crop(self, image, now, warn):
-        """(`image` with everything outside the polygon black, None), or (None, problem text) when the
-        file cannot be used; warn as checked_mask."""
+        """(`image` with everything outside the polygon black, None), or (None, Problem) when the
+        file cannot be used (a Problem); warn as checked_mask."""
         mask, problem = self.checked_mask(image.shape, now, warn)
         return (None, problem) if problem else (apply_mask(image, mask), None)
 

@@ -260,15 +260,20 @@ def write_bag(path, start, seconds):
 
 
 def test_two_bag_plays_in_a_row_are_both_fused(ros, launch, tmp_path):
+    """Also a tracker on simulated time (no images: its diagnostics say so): its timers go on too."""
     from diagnostic_msgs.msg import DiagnosticArray
+    from tycho_common.crop import polygon_yaml
     bag = str(tmp_path / 'frames.bag')
     write_bag(bag, 1000.0, 8.0)
+    (tmp_path / 'camera_0_cropper.yaml').write_text(polygon_yaml([(0, 0), (100, 0), (100, 100)]))
     ros.set_param('/use_sim_time', True)
     try:
         recorder = fused_recorder(ros, range(ROBOTS))
         diagnostics = TopicRecorder(ros, {'/diagnostics': DiagnosticArray})
         process = launch.start(None, os.path.join(HERE, 'launch', 'fusion.launch'))
+        tracker = launch.start(None, os.path.join(HERE, 'launch', 'cropped_tracker.launch'), crop_dir=str(tmp_path))
         wait_for_log(process.log_path, 'fusion: %d tags' % 50, 30)
+        wait_for_log(tracker.log_path, 'markers on', 30)
         plays = []
         for run in range(2):
             recorder.clear()
@@ -286,7 +291,8 @@ def test_two_bag_plays_in_a_row_are_both_fused(ros, launch, tmp_path):
             # The first frames of a play go out before the fusion has connected to the new player.
             assert len(messages) > 5 * 30, (run, j)
             assert max(fused_error(m, j) for m in messages) < TOLERANCE
-        assert any('fusion' in status.name for report in reports for status in report.status), \
-            'no fusion diagnostics during play %d' % (run + 1)
+        for node in ('fusion', 'camera_0'):
+            assert any(status.hardware_id == node for report in reports for status in report.status), \
+                'no diagnostics of %s during play %d' % (node, run + 1)
     went_back = [line for line in log_lines(process.log_path) if 'time went back' in line]
     assert len(went_back) == 1 and re.search(r'from 100[78]\.\d+ to 1000\.', went_back[0]), went_back

@@ -41,6 +41,15 @@ def test_stamps_unset_unnormalised_or_far_from_the_clock_are_refused():
     assert check.problem(1, 0, 0.0, 'x').kind == 'no clock'
 
 
+def test_under_simulated_time_a_stamp_may_be_ahead_of_a_late_clock():
+    params = {'max_stamp_future': 0.1, 'max_stamp_age': 5.0}
+    assert StampCheck.from_params(params).max_future == 0.1
+    replay = StampCheck.from_params(params, simulated=True)
+    assert replay.problem(1000, 230000000, 1000.0, 'x') is None          # 0.23 s ahead: /clock not there yet
+    assert replay.problem(1000, 600000000, 1000.0, 'x').kind == 'stamp future'
+    assert StampCheck.from_params(dict(params, max_stamp_future=2.0), simulated=True).max_future == 2.0
+
+
 def test_positive_semidefinite():
     good = [np.eye(3) * 1e-6, np.zeros((3, 3)), np.diag([1e-6, 1e-6, 0.0]),
             np.array([[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]])]

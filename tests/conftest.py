@@ -6,13 +6,14 @@ import os
 import subprocess
 import sys
 import tempfile
+import warnings
 
 import pytest
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
-from ros_helpers import clear_parameters  # noqa: E402
+from ros_helpers import clear_parameters, forget_dead_nodes  # noqa: E402
 from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
 from tycho_sim.world import DEFAULT_BOARD_POSE  # noqa: E402
 
@@ -85,6 +86,10 @@ def launch(request, roscore, ros, ros_home):
         started = [process for process, _ in launches.processes]
         launches.stop_all()
         clear_parameters(ros)
+        left = forget_dead_nodes(ros)
+        if left:    # said in pytest's summary: a node that does not unregister when it ends
+            warnings.warn('%s: registrations of nodes that are gone removed from the master: %s'
+                          % (request.node.nodeid, ', '.join(left)))
         report = getattr(request.node, 'report_call', None)
         if report is not None and report.failed:
             for process in started:

@@ -119,6 +119,26 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
     return truth, cameras, fused, {i: raw['/camera_%d/tracker/marker_corners' % i] for i in range(3)}
 
 
+def forget_dead_nodes(rospy):
+    """Unregisters what nodes that no longer answer left at the master (as `rosnode cleanup`; ROS's
+    rosnode API): the master would call `shutdown` on such a node's old XML-RPC port when a node of
+    the same name starts, and a later test's node may have that port by then. Their names."""
+    import rosgraph
+    import rosnode
+    from tycho_common.master import xmlrpc_server
+    master = rosgraph.Master(rospy.get_name())
+    nodes = {n for entries in master.getSystemState() for _, names in entries for n in names}
+    dead = []
+    for node in sorted(nodes - {rospy.get_name()}):
+        try:
+            xmlrpc_server(master.lookupNode(node), timeout=2.0).getPid(rospy.get_name())
+        except Exception:                             # gone, or not answering: its registrations are stale
+            dead.append(node)
+    if dead:
+        rosnode.cleanup_master_blacklist(master, dead)
+    return dead
+
+
 def clear_parameters(rospy):
     """Removes what launches put on the parameter server (roscore's own entries stay)."""
     for name in rospy.get_param_names():

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from hostile import ScriptedPublisher, SilentPublisher
-from ros_helpers import (EXAMPLE_CALIBRATION, image_message, log_lines, publish_until, wait_for, wait_for_log,
-                         wait_for_subscribers)
+from ros_helpers import (EXAMPLE_CALIBRATION, forget_dead_nodes, image_message, log_lines, publish_until, wait_for,
+                         wait_for_log, wait_for_subscribers)
 from tycho_common import aruco
 from tycho_common.checks import IDLE_SWITCH
 from tycho_common.master import outbound_subscribers
@@ -257,8 +257,8 @@ def test_a_misbehaving_publisher_never_keeps_the_camera_out(ros, launch, tmp_pat
     print('camera tracked again after: %s; tracker RSS %.0f MB after the first, %.0f MB at the end, peak %.0f MB'
           % (', '.join('%s %.1f s' % item for item in taken.items()), steady, final, memory_mb(pid, 'VmHWM')))
     assert all(seconds < IDLE_SWITCH + 3.0 for seconds in taken.values()), taken
-    # Bounded: what stays is at most one oversized message's worth (it grew by 230 MB, for good, before).
-    assert final < steady + 80
+    # Back to its steady size (it grew by 230 MB, for good, before).
+    assert final < steady + 10
     assert process.poll() is None
     assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]
 
@@ -294,3 +294,4 @@ def test_a_killed_publisher_is_left_quietly_and_shutdown_leaves_no_subscriber(ro
     launch.stop_all()
     subscribers = dict(rosgraph.Master('/tycho_tests').getSystemState()[1])
     assert '/camera_0/tracker' not in subscribers.get(IMAGES, []), 'a subscriber left at the master after shutdown'
+    assert forget_dead_nodes(ros) == ['/doomed_camera']      # what the kill left, as `rosnode cleanup` sees it

@@ -7,14 +7,16 @@ the thresholds makes glibc keep and reuse those blocks; the process then holds o
 working set (a few frames' worth), which is what a tracker needs again for the next frame anyway.
 
 A message far above a frame (a 65 MB image, refused) would leave its blocks held that way for good:
-OversizeTrim hands the free memory back to the kernel once such a message is gone.
+OversizeTrim hands the free memory back to the kernel once such a message is gone. That works in
+glibc's main arena only (malloc_trim leaves the top of a thread's own arena), so every thread
+allocates there: set before the node starts its first thread (rospy.init_node).
 """
 import ctypes
 import ctypes.util
 import threading
 import time
 
-M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3      # mallopt parameters (malloc.h)
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD, M_ARENA_MAX = -1, -3, -8      # mallopt parameters (malloc.h)
 MMAP_THRESHOLD = 32 * 1024 * 1024                # glibc's largest allowed value on 64-bit machines
 TRIM_THRESHOLD = 256 * 1024 * 1024
 
@@ -27,12 +29,14 @@ def _libc_function(name):
 
 
 def keep_freed_memory():
-    """Sets glibc's malloc to keep freed blocks below 32 MB for reuse; True when it did (False on a
-    C library without mallopt: nothing changes)."""
+    """Sets glibc's malloc to keep freed blocks below 32 MB for reuse, in one arena for all threads;
+    True when it did (False on a C library without mallopt: nothing changes). Call it before any
+    thread starts."""
     mallopt = _libc_function('mallopt')
     if mallopt is None:
         return False
-    return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    return all(bool(mallopt(parameter, value)) for parameter, value in
+               ((M_MMAP_THRESHOLD, MMAP_THRESHOLD), (M_TRIM_THRESHOLD, TRIM_THRESHOLD), (M_ARENA_MAX, 1)))
 
 
 def release_freed_memory():

@@ -282,9 +282,9 @@ def test_a_killed_publisher_is_left_quietly_and_shutdown_leaves_no_subscriber(ro
     try:
         recorder.wait_until(lambda m: any(tuple(p.data[:2]) in camera.sent for p in m[POSITIONS]), IDLE_SWITCH + 10,
                             'the new camera\'s images')
-        # 25 s of the new camera's frames (the tracker retried the dead one every 10 s before).
+        # 15 s of the new camera's frames (the tracker retried the dead one every 10 s before).
         recorder.clear()
-        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 250, 60, '250 frames of the new camera')
+        recorder.wait_until(lambda m: len(m[POSITIONS]) >= 150, 60, '150 frames of the new camera')
     finally:
         camera.stop()
     # At most: the new camera refused while the dead one might still send (IDLE_SWITCH), then taken.

@@ -144,7 +144,7 @@ def test_subscribers_that_stop_reading_block_nobody_and_receive_again(ros, rosco
     finally:
         for process in subscribers:
             process.send_signal(signal.SIGCONT)
-            process.terminate()
+            process.send_signal(signal.SIGINT)            # a node's clean end: it unregisters
             process.wait()
         counting.unregister()
         relayed.stop()

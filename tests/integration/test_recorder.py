@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ORIGIN_ARG
-from ros_helpers import wait_for, wait_for_log, wait_for_subscribers
+from ros_helpers import forget_dead_nodes, wait_for, wait_for_log, wait_for_subscribers
 from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration
@@ -132,6 +132,7 @@ def test_a_bag_left_active_is_reindexed(ros, tmp_path):
     wait_for(lambda: os.path.getsize(path + '.active') >= 40 * 320 * 240 * 3, 30, 'the recorder to write')
     recorder.kill()                                # no chance to close the bag
     recorder.wait()
+    assert forget_dead_nodes(ros) == ['/killed_record']     # what the kill left at the master
     assert os.path.exists(path + '.active') and not os.path.exists(path)
     assert finish_bag(path, reindex_bag) == (True, 'was left active: reindexed')
     with rosbag.Bag(path) as bag:

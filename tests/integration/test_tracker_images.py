@@ -5,6 +5,7 @@ is connected but silent, or never answers, locks nobody out); malformed messages
 and tracking going on."""
 import io
 import os
+import signal
 import subprocess
 import threading
 
@@ -94,7 +95,7 @@ def test_every_image_of_a_rospy_and_a_cpp_publisher_is_tracked(ros, launch, tmp_
         assert [tuple(p.data[:2]) for p in got] == stamps and all(list(tags_of(p)) == [7] for p in got)
         source.unregister()
     finally:
-        relay.terminate()
+        relay.send_signal(signal.SIGINT)                  # a node's clean end: it unregisters
         relay.wait()
     recorder.stop()
     assert process.poll() is None
@@ -163,7 +164,7 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
         silent.close()
         idle.close()
         if other is not None:
-            other.terminate()
+            other.send_signal(signal.SIGINT)
             other.wait()
     recorder.stop()
     assert process.poll() is None

@@ -1,0 +1,172 @@
+#!/usr/bin/env python3
+"""Accuracy of the fusion on recorded camera poses, with ROS in the loop, so that a change of the
+fusion is judged on the same measurements every time.
+
+1. Recording (once per seed, robots and length; kept in --cache): the simulated arena with its
+   trackers and transformers (multi_camera.launch camera:=sim fusion:=none) on simulated time at a
+   quarter of real time, so that every frame is processed; rosbag record of every camera's tag_poses,
+   view and per-tag odom, and of the ground truth.
+2. Replay: the fusion alone (builtin: tycho_fusion with --config; robot_localization: the launch
+   tree's ukf_chain.launch with --config, where it is installed), `rosbag play --clock` at real time,
+   every fused pose recorded and scored against the ground truth at its stamp: position RMSE, p95,
+   max, share above 3 mm, yaw RMSE; overall and split by what the robot was doing — moving, stopped,
+   or stopping/starting (within TRANSITION s after its speed crossed MOVING).
+
+    tools/ws-env python3 tests/benchmarks/fusion_replay.py [--fusion builtin|robot_localization]
+        [--config YAML] [--seed 0] [--robots 20] [--seconds 60] [--cache DIR]
+"""
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
+from ros_helpers import calibrated_sim_session  # noqa: E402
+
+CONFIG_DIR = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config')
+MOVING = 0.01          # m/s: faster is moving
+TRANSITION = 0.5       # s after the robot's speed crossed MOVING: stopping/starting
+FAR = 3e-3             # m: the share of outputs farther than this is reported
+
+
+def record(path, robots, seconds, seed):
+    """Runs the simulated pipeline without fusion and records what a fusion reads, and the truth."""
+    with calibrated_sim_session('fusion_replay_recorder') as (rospy, launches, home, calibration):
+        topics = ['/camera_%d/tag_poses' % i for i in range(3)] + ['/camera_%d/view' % i for i in range(3)]
+        topics += ['/camera_%d/epuck_%d/odom' % (i, j) for i in range(3) for j in range(robots)]
+        topics += ['/sim/epuck_%d/ground_truth' % j for j in range(robots)]
+        launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=robots,
+                       seed=seed, calibration_dir=calibration, use_sim_time='true', real_time_factor=0.25)
+        recorder = subprocess.Popen(['rosbag', 'record', '-q', '-O', path + '.part'] + topics,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        from tycho_common.probe import SimClock
+        clock = SimClock(rospy)
+        clock.wait_until(1e-9, timeout=300)                  # the arena's first /clock
+        clock.wait_until(clock.now() + seconds + 5.0, timeout=8 * seconds + 300)
+        clock.stop()
+        recorder.send_signal(2)
+        recorder.wait(60)
+    os.replace(path + '.part', path)
+
+
+def fusion_launch(fusion, config, robots, directory):
+    """A launch file of the fusion alone, reading the recorded topics."""
+    if fusion == 'builtin':
+        body = ('<node pkg="tycho_fusion" type="fusion" name="fusion" output="screen" clear_params="true">'
+                '<rosparam command="load" file="%s"/><rosparam param="tags">%s</rosparam></node>'
+                % (config, list(range(robots))))
+    else:
+        body = ('<include file="$(find tycho_launchers)/launch/ukf_chain.launch"><arg name="tag" value="0"/>'
+                '<arg name="last_tag" value="%d"/><arg name="config" value="%s"/></include>' % (robots - 1, config))
+    path = os.path.join(directory, 'fusion.launch')
+    with open(path, 'w') as stream:
+        stream.write('<launch><param name="/use_sim_time" value="true"/>%s</launch>' % body)
+    return path
+
+
+def wait_subscribed(topic, timeout):
+    """Until the master lists a subscriber of `topic` (the fusion is up)."""
+    import rosgraph
+    deadline = time.time() + timeout
+    while not dict(rosgraph.Master('/fusion_replay').getSystemState()[1]).get(topic):
+        if time.time() > deadline:
+            raise RuntimeError('nothing subscribed to %s within %g s' % (topic, timeout))
+        time.sleep(0.2)
+
+
+def replay(bag, fusion, config, robots):
+    """{tag: [fused Odometry]} and {tag: [truth Odometry]} of one play of `bag` into the fusion."""
+    import rospy
+    from nav_msgs.msg import Odometry
+    from tycho_common.probe import TopicRecorder
+    from tycho_common.processes import Launches, start_roscore, stop_group
+    with tempfile.TemporaryDirectory(prefix='tycho-replay-') as home:
+        core, env = start_roscore(home)
+        try:
+            rospy.init_node('fusion_replay', anonymous=True, disable_signals=True)
+            topics = {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(robots)}
+            topics.update({'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(robots)})
+            recorder = TopicRecorder(rospy, topics)
+            launches = Launches(env, home)
+            launches.start(None, fusion_launch(fusion, config, robots, home))
+            wait_subscribed('/camera_2/tag_poses' if fusion == 'builtin' else
+                            '/camera_2/epuck_%d/odom' % (robots - 1), 120)
+            subprocess.run(['rosbag', 'play', '--clock', '-q', bag], env=env, check=True,
+                           stdout=subprocess.DEVNULL)
+            recorded = recorder.stop()
+            launches.stop_all()
+        finally:
+            stop_group(core)
+    fused = {j: recorded['/epuck_%d/odometry/filtered' % j] for j in range(robots)}
+    truth = {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(robots)}
+    return fused, truth
+
+
+def phases(track, stamps):
+    """'moving', 'stopped' or 'stopping/starting' at each stamp, from the truth's speed."""
+    t = track.t
+    speed = np.hypot(np.gradient(track.x, t), np.gradient(track.y, t))
+    moving = speed > MOVING
+    changes = t[1:][moving[1:] != moving[:-1]]
+    out = []
+    for s in stamps:
+        k = int(np.clip(np.searchsorted(t, s), 0, len(t) - 1))
+        before = changes[changes <= s]
+        if len(before) and s - before[-1] <= TRANSITION:
+            out.append('stopping/starting')
+        else:
+            out.append('moving' if moving[k] else 'stopped')
+    return out
+
+
+def score(fused, truth):
+    from tycho_sim.evaluation import TruthTrack, fused_errors
+    rows = {}
+    for j, messages in fused.items():
+        if len(truth[j]) < 2:
+            continue
+        track = TruthTrack(truth[j])
+        errors = fused_errors(messages, track)
+        for (stamp, position, yaw), phase in zip(errors, phases(track, [e[0] for e in errors])):
+            for key in ('all', phase):
+                rows.setdefault(key, []).append((position, yaw))
+    for key in ('all', 'moving', 'stopping/starting', 'stopped'):
+        values = np.array(rows.get(key, []))
+        if not len(values):
+            continue
+        position, yaw = values[:, 0] * 1e3, np.degrees(values[:, 1])
+        print('  %-18s %6d outputs: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm, %.2f %% above %g mm; '
+              'yaw RMSE %.2f°' % (key, len(values), math.sqrt(np.mean(position ** 2)), np.percentile(position, 95),
+                                   position.max(), 100.0 * np.mean(position > FAR * 1e3), FAR * 1e3,
+                                   math.sqrt(np.mean(yaw ** 2))))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--fusion', choices=('builtin', 'robot_localization'), default='builtin')
+    parser.add_argument('--config', default=None, help='the fusion\'s YAML (default: multi_camera.launch\'s for it)')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--robots', type=int, default=20)
+    parser.add_argument('--seconds', type=float, default=60.0)
+    parser.add_argument('--cache', default=os.path.expanduser('~/.cache/tycho/fusion_replay'))
+    args = parser.parse_args()
+    config = args.config or os.path.join(CONFIG_DIR, 'ukf_tycho.yaml' if args.fusion == 'builtin'
+                                         else 'ukf_tycho_absolute.yaml')
+    os.makedirs(args.cache, exist_ok=True)
+    bag = os.path.join(args.cache, 'seed%d-%drobots-%gs.bag' % (args.seed, args.robots, args.seconds))
+    if not os.path.exists(bag):
+        print('recording %s (%g simulated s at a quarter of real time) …' % (bag, args.seconds))
+        record(bag, args.robots, args.seconds, args.seed)
+    fused, truth = replay(bag, args.fusion, config, args.robots)
+    print('%s fusion, %s, on %s:' % (args.fusion, os.path.basename(config), os.path.basename(bag)))
+    score(fused, truth)
+
+
+if __name__ == '__main__':
+    main()

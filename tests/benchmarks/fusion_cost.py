@@ -27,9 +27,9 @@ def feed(tags):
     """Publishes /camera_<i>/tag_poses with `tags` tags on circles, 15 fps per camera, and views that
     cover them; subscribes to every /epuck_<j>/odometry/filtered."""
     import rospy
-    from geometry_msgs.msg import Point32, PolygonStamped
+    from geometry_msgs.msg import PolygonStamped
     from nav_msgs.msg import Odometry
-    from tycho_common.odometry import tag_poses_message
+    from tycho_common.odometry import tag_poses_message, view_message
     from tycho_msgs.msg import TagPoses
     rospy.init_node('fusion_feeder', anonymous=True)
     covariance = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
@@ -38,10 +38,7 @@ def feed(tags):
     pubs = [rospy.Publisher('/camera_%d/tag_poses' % c, TagPoses, queue_size=20) for c in range(3)]
     views = [rospy.Publisher('/camera_%d/view' % c, PolygonStamped, queue_size=1, latch=True) for c in range(3)]
     for view in views:
-        outline = PolygonStamped()
-        outline.header.frame_id = 'odom'
-        outline.polygon.points = [Point32(x, y, 0) for x, y in ((-2, -2), (2, -2), (2, 2), (-2, 2))]
-        view.publish(outline)
+        view.publish(view_message(rospy.Time(), 'odom', ((-2, -2), (2, -2), (2, 2), (-2, 2))))
     time.sleep(2.0)
     rate = rospy.Rate(15)
     while not rospy.is_shutdown():

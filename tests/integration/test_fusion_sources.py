@@ -33,12 +33,9 @@ def circling(j, t):
     return 0.8 * j - 0.8 + 0.3 * math.cos(angle), 0.3 * math.sin(angle), angle + math.pi / 2
 
 
-def view_message(ros):
-    from geometry_msgs.msg import Point32, PolygonStamped
-    outline = PolygonStamped()
-    outline.header.frame_id = 'odom'
-    outline.polygon.points = [Point32(x, y, 0) for x, y in ((-2.0, -1.5), (2.0, -1.5), (2.0, 1.5), (-2.0, 1.5))]
-    return outline
+def arena_view(ros, stamp=None):
+    from tycho_common.odometry import view_message
+    return view_message(stamp or ros.Time(), 'odom', ((-2.0, -1.5), (2.0, -1.5), (2.0, 1.5), (-2.0, 1.5)))
 
 
 def frame_message(ros, t, robots, rng, offset=(0.0, 0.0)):
@@ -67,7 +64,7 @@ class Cameras(object):
         self.publishers = {i: ros.Publisher('/camera_%d/tag_poses' % i, TagPoses, queue_size=20) for i in range(3)}
         self.views = [ros.Publisher('/camera_%d/view' % i, PolygonStamped, queue_size=1, latch=True) for i in range(3)]
         for view in self.views:
-            view.publish(view_message(ros))
+            view.publish(arena_view(ros))
         for publisher in self.publishers.values():
             wait_for_subscribers(publisher)
         self.rng = np.random.default_rng(3)
@@ -140,6 +137,16 @@ def scripted_frames(ros, robots, offset, seconds, ids_offset=0):
     return frames
 
 
+def run_intruder(process, intruder, says, timeout):
+    """Until the fusion's log `says` it noticed `intruder` (a ScriptedPublisher) and it sent all it
+    had; then it is gone."""
+    try:
+        wait_for_log(process.log_path, says, 20)
+        wait_for(lambda: not intruder.thread_alive(), timeout, 'the intruder to finish')
+    finally:
+        intruder.close()
+
+
 def test_a_forged_caller_id_is_refused_and_moves_nothing(ros, launch):
     import rosgraph
     from tycho_msgs.msg import TagPoses
@@ -151,9 +158,7 @@ def test_a_forged_caller_id_is_refused_and_moves_nothing(ros, launch):
         intruder = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_2/tag_poses', TagPoses._type, TagPoses._md5sum,
                                      scripted_frames(ros, [0, 1, 2, 3, 4], (1.0, 0.0), 6.0, ids_offset=10),
                                      caller_id='/intruder', interval=1.0 / RATE, claims=ros.get_name())
-        wait_for_log(process.log_path, 'gives a false caller id', 20)
-        wait_for(lambda: not intruder.thread_alive(), 20, 'the intruder to finish')
-        intruder.close()
+        run_intruder(process, intruder, 'gives a false caller id', 20)
         recorded = recorder.snapshot()
     finally:
         cameras.stop()
@@ -203,9 +208,7 @@ def test_a_stray_publisher_alone_cannot_move_a_robot(ros, launch):
         recorder.clear()
         stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_2/tag_poses', TagPoses._type, TagPoses._md5sum,
                                   scripted_frames(ros, [0], (1.0, 0.0), 8.0), caller_id='/stray', interval=1.0 / RATE)
-        wait_for_log(process.log_path, 'now taking /camera_2/tag_poses from /stray', 20)
-        wait_for(lambda: not stray.thread_alive(), 30, 'the stray publisher to finish')
-        stray.close()
+        run_intruder(process, stray, 'now taking /camera_2/tag_poses from /stray', 30)
         recorded = recorder.snapshot()
     finally:
         cameras.stop()
@@ -250,8 +253,7 @@ def write_bag(path, start, seconds):
     rng = np.random.default_rng(11)
     with rosbag.Bag(path, 'w') as bag:
         for i in range(3):
-            view = view_message(rospy)
-            view.header.stamp = rospy.Time.from_sec(start)
+            view = arena_view(rospy, rospy.Time.from_sec(start))
             bag.write('/camera_%d/view' % i, view, rospy.Time.from_sec(start))
         for k in range(int(seconds * RATE)):
             t = start + 0.01 + k / RATE

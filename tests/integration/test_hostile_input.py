@@ -263,19 +263,16 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
     five robots at 15 fps per camera, mixed with 40 000 fuzzed frames. A fuzzed pose that lands
     within jump_distance + max_speed × max_stamp_future (5 + 2 cm) of a robot, with a plausible stamp,
     cannot be told from a measurement and is fused: FUZZ_TOLERANCE."""
-    from geometry_msgs.msg import Point32, PolygonStamped
+    from geometry_msgs.msg import PolygonStamped
     from nav_msgs.msg import Odometry
-    from tycho_common.odometry import tag_poses_message
+    from tycho_common.odometry import tag_poses_message, view_message
     from tycho_msgs.msg import TagPose, TagPoses
     recorder = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     process = launch.start(None, os.path.join(HERE, 'launch', 'fusion.launch'))
     frames = [ros.Publisher('/camera_%d/tag_poses' % i, TagPoses, queue_size=2000) for i in range(3)]
     views = [ros.Publisher('/camera_%d/view' % i, PolygonStamped, queue_size=1, latch=True) for i in range(3)]
     for view in views:
-        outline = PolygonStamped()
-        outline.header.frame_id = 'odom'
-        outline.polygon.points = [Point32(x, y, 0) for x, y in ((-1.5, -1.5), (1.5, -1.5), (1.5, 1.5), (-1.5, 1.5))]
-        view.publish(outline)
+        view.publish(view_message(ros.Time(), 'odom', ((-1.5, -1.5), (1.5, -1.5), (1.5, 1.5), (-1.5, 1.5))))
     for publisher in frames:
         wait_for_subscribers(publisher)
     covariance = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]

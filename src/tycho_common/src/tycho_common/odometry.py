@@ -1,8 +1,9 @@
 """Messages of planar poses: the one builder of nav_msgs/Odometry used by the transformer, the fusion
-and the simulator's ground truth, the matching reader, and the builder of tycho_msgs/TagPoses."""
+and the simulator's ground truth, the matching reader, and the builders of tycho_msgs/TagPoses and of
+a camera's view outline (geometry_msgs/PolygonStamped)."""
 import math
 
-from geometry_msgs.msg import Quaternion
+from geometry_msgs.msg import Point32, PolygonStamped, Quaternion
 from nav_msgs.msg import Odometry
 from tycho_msgs.msg import TagPose, TagPoses
 
@@ -49,4 +50,12 @@ def tag_poses_message(stamp, frame_id, poses, covariance):
     msg.header.frame_id = frame_id
     msg.tags = [TagPose(int(tag_id), float(x), float(y), float(yaw), list(covariance))
                 for tag_id, x, y, yaw in poses]
+    return msg
+
+
+def view_message(stamp, frame_id, outline):
+    """geometry_msgs/PolygonStamped of a camera's view: `outline` [(x, y)] in `frame_id`."""
+    msg = PolygonStamped()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.polygon.points = [Point32(float(x), float(y), 0.0) for x, y in outline]
     return msg

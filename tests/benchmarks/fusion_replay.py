@@ -43,16 +43,17 @@ def record(path, robots, seconds, seed):
         topics += ['/sim/epuck_%d/ground_truth' % j for j in range(robots)]
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=robots,
                        seed=seed, calibration_dir=calibration, use_sim_time='true', real_time_factor=0.25)
-        recorder = subprocess.Popen(['rosbag', 'record', '-q', '-O', path + '.part'] + topics,
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         from tycho_common.probe import SimClock
         clock = SimClock(rospy)
-        clock.wait_until(1e-9, timeout=300)                  # the arena's first /clock
+        clock.wait_until(1e-9, timeout=300)                  # simulated time is on: the bag is stamped with it
+        partial = path[:-len('.bag')] + '.part.bag'          # rosbag record's name while it records
+        recorder = subprocess.Popen(['rosbag', 'record', '-q', '-O', partial] + topics,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         clock.wait_until(clock.now() + seconds + 5.0, timeout=8 * seconds + 300)
         clock.stop()
         recorder.send_signal(2)
         recorder.wait(60)
-    os.replace(path + '.part', path)
+    os.replace(partial, path)
 
 
 def fusion_launch(fusion, config, robots, directory):
@@ -97,7 +98,7 @@ def replay(bag, fusion, config, robots):
             launches.start(None, fusion_launch(fusion, config, robots, home))
             wait_subscribed('/camera_2/tag_poses' if fusion == 'builtin' else
                             '/camera_2/epuck_%d/odom' % (robots - 1), 120)
-            subprocess.run(['rosbag', 'play', '--clock', '-q', bag], env=env, check=True,
+            subprocess.run(['rosbag', 'play', '--clock', '-q', bag], env=env, check=True, stdin=subprocess.DEVNULL,
                            stdout=subprocess.DEVNULL)
             recorded = recorder.stop()
             launches.stop_all()

@@ -157,8 +157,7 @@ def main():
     parser.add_argument('--seconds', type=float, default=60.0)
     parser.add_argument('--cache', default=os.path.expanduser('~/.cache/tycho/fusion_replay'))
     args = parser.parse_args()
-    config = args.config or os.path.join(CONFIG_DIR, 'ukf_tycho.yaml' if args.fusion == 'builtin'
-                                         else 'ukf_tycho_absolute.yaml')
+    config = args.config or os.path.join(CONFIG_DIR, 'ukf_tycho_absolute.yaml')   # multi_camera.launch's
     os.makedirs(args.cache, exist_ok=True)
     bag = os.path.join(args.cache, 'seed%d-%drobots-%gs.bag' % (args.seed, args.robots, args.seconds))
     if not os.path.exists(bag):

@@ -116,8 +116,7 @@ def test_trackers_see_only_their_region_and_a_broken_file_stops_only_its_camera(
     assert any('camera_2_cropper.yaml' in line and 'moved to its edge' in line for line in lines)
     assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
 
-    # The fusion still has every robot that camera 2 sees (cameras 0 and 1 are differential in the
-    # built-in fusion's default configuration, as the original's: they alone never start a track).
+    # The fusion still has every robot that camera 2 sees (whose crop file takes in its whole image).
     last = max(truths)
     seen_by_2 = tags_in_view(cameras[2], truths[last], ARENA_ORIGIN)
     fused = {j for j in range(ROBOTS) if any(abs(m.header.stamp.to_sec() - last.to_sec()) < 0.5

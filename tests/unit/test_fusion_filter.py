@@ -257,15 +257,13 @@ def test_T5a_b_stamps_zero_and_older_are_ignored():
     assert 'frame' in eng.add(CAM2, 7, 1.1, '/odom', 1, 2, 0, cov(1e-6))
 
 
-def test_T5c_departure_without_inputs_predictions_stop_then_the_tag_is_held():
+def test_T5c_departure_without_inputs_nothing_is_predicted_then_the_tag_is_held():
     eng = engine()
     result = run(eng, 4.0, lambda t, k: [(CAM2, 0.5 * (t - 1.0), 0.0, 0.0, 1e-6)] if k < 30 else [])
     last_image = 1.0 + 29 * TICK - 0.005
     outputs = [e for _, es in result for e in es if e.stamp > last_image]
-    # Up to two periods of prediction on the images' time line, carried by the velocity …
-    predicted = [e for e in outputs if not e.stale]
-    assert len(predicted) == 2 and predicted[-1].stamp - last_image <= 2 * TICK + 1e-9
-    assert predicted[-1].state[X] > predicted[0].state[X] > 0.5 * (last_image - 1.0) - 1e-3
+    # No prediction past the last image (a robot may have stopped dead there) …
+    assert not [e for e in outputs if not e.stale]
     # … then, once no image came for stale_timeout, the tag is held in place at every tick.
     held = [e for e in outputs if e.stale]
     assert held and held[0].stamp >= last_image + eng.stale_timeout
@@ -275,11 +273,11 @@ def test_T5c_departure_without_inputs_predictions_stop_then_the_tag_is_held():
 
 def test_T5d_departure_lagged_input_is_fused_at_its_time():
     # robot_localization: output on about half the ticks, trailing the truth by the 80 ms latency.
-    # Here: about every tick, stamped on the images' time line, at the true positions.
+    # Here: one output per image (every other tick), stamped with the image's time, at the true positions.
     result = run(engine(), 10.0, lambda t, k: [(CAM2, 0.1 * t, 0.0, 0.0, 1e-6)] if k % 2 == 0 else [],
                  latency=0.080)
     ticks = [(now, es) for now, es in result if now > 3.0]
-    assert sum(1 for _, es in ticks if es) >= 0.9 * len(ticks)
+    assert 0.45 * len(ticks) <= sum(1 for _, es in ticks if es) <= 0.55 * len(ticks)
     assert all(0.06 < now - es[0].stamp < 0.13 for now, es in ticks if es)
     assert max(abs(es[0].state[X] - 0.1 * es[0].stamp) for now, es in ticks if es) < 2e-3   # trailing: 8 mm
 
@@ -288,8 +286,7 @@ def test_T5e_future_message_waits_for_its_time():
     eng = engine()
     started(eng, x=1, y=2, yaw=0)
     eng.add(CAM2, 7, 1.5, 'odom', 1.1, 2, 0, cov(1e-6))
-    (e,) = eng.tick(1.2)                            # a prediction; the message still waits
-    assert e.stamp == pytest.approx(1.0 + TICK) and e.state[X] == pytest.approx(1.0, abs=1e-9)
+    assert eng.tick(1.2) == []                      # nothing new: the message still waits
     (e,) = eng.tick(1.5)
     assert e.stamp == 1.5 and e.state[X] == pytest.approx(1.1, abs=1e-5)
 
@@ -316,7 +313,7 @@ def test_configuration_checks_and_topics():
         fusion_config(dict(UKF_TYCHO, odom2_config=[True] * 15))
     config = fusion_config(UKF_TYCHO)
     assert [s.differential for s in config.sensors] == [True, True, False]
-    assert config.sensor_timeout == pytest.approx(1 / 30.0)
+    assert config.frequency == pytest.approx(30.0)
     assert frames_topic('camera_2/odom') == '/camera_2/tag_poses' and view_topic('/camera_2/odom') == '/camera_2/view'
     assert frames_topic('odom') == '/tag_poses'
 

@@ -21,8 +21,8 @@
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
   <arg name="ukf_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"
        doc="robot_localization parameters of every tag's filter: ukf_tycho_absolute.yaml (all cameras absolute, rejection gates; see the file) or ukf_tycho.yaml (the original's)"/>
-  <arg name="builtin_config" default="$(find tycho_launchers)/config/ukf_tycho.yaml"
-       doc="the built-in fusion's robot_localization-style parameters"/>
+  <arg name="builtin_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"
+       doc="the built-in fusion's robot_localization-style parameters: ukf_tycho_absolute.yaml (all cameras absolute) or ukf_tycho.yaml (the original's differential cameras 0 and 1)"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="rviz" default="false" doc="true: RViz with config/rviz_cameras.rviz (the cameras, the robots' frames and markers)"/>

@@ -9,7 +9,7 @@ Sensor = collections.namedtuple('Sensor', 'name topic differential pose_position
 Sensor.__doc__ = """An odomN input: topic as configured (e.g. camera_2/odom), whether differential, and
 which of (x, y, yaw) it fuses (positions 0, 1, 2)."""
 
-FusionConfig = collections.namedtuple('FusionConfig', 'frequency sensor_timeout world_frame base_link_prefix '
+FusionConfig = collections.namedtuple('FusionConfig', 'frequency world_frame base_link_prefix '
                                       'publish_tf sensors process_noise initial_covariance')
 
 # robot_localization's built-in default (used when the key is absent).
@@ -67,7 +67,6 @@ def fusion_config(params):
         if np.size(value) not in (15, 225):
             raise FusionConfigError('%s needs 225 numbers (15 × 15)' % key)
     return FusionConfig(frequency=frequency,
-                        sensor_timeout=float(params.get('sensor_timeout', 1.0 / frequency)),
                         world_frame=world_frame,
                         base_link_prefix=str(params.get('base_link_frame', 'base_link')),
                         publish_tf=bool(params.get('publish_tf', True)),

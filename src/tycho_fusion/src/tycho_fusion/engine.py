@@ -8,12 +8,13 @@ later), then corrects; T_f never moves back. A tag publishes when T_f advanced p
 stamped T_f; at most once per tick.
 
 Departures (all documented in the package README):
-- between images the tick publishes predictions on the images' time line: at one output period
-  after the last output, at most EXTRAPOLATION periods beyond the newest image, without moving the
-  filter. robot_localization instead moves the filter to `now` when no image is queued, and then
-  fuses the images that arrive late (camera latency is well over one 30 Hz tick) as if they had
-  been taken at `now`: its pose trails the truth by the latency. Here a late image is fused at its
-  own time, and the output stays 30 Hz and about one camera latency behind `now`;
+- a tag is published only at the times of the images that measured it (as robot_localization with
+  a sensor_timeout above the cameras' latency), never predicted past them: a prediction between two
+  images goes on at full speed past a robot that stopped dead (4–5 mm at 0.13 m/s, half a frame
+  ahead), the largest errors the fusion had. robot_localization with its default sensor_timeout
+  instead moves the filter to `now` when no image is queued, and then fuses the images that arrive
+  late (camera latency is well over one 30 Hz tick) as if they had been taken at `now`: its pose
+  trails the truth by the latency. Here a late image is fused at its own time;
 - an absolute measurement older than the filter's time (it arrived after a newer image of another
   camera) is carried forward to that time with the filter's velocity before it is fused;
 - physically impossible measurements are rejected (robot_localization's rejection thresholds are
@@ -47,7 +48,6 @@ import numpy as np
 from tycho_common.checks import Problem, listed, positive_semidefinite_3x3
 from tycho_fusion.filter import POSE, VELOCITY, VX, VY, VYAW, X, Y, YAW, FilterBank, wrap
 
-EXTRAPOLATION = 2          # output periods a prediction may reach beyond the newest image
 RESTART_AFTER = 8          # consecutive rejected poses after which a tag starts again
 RESTART_GAP = 0.5          # s: the most time between two of them (a camera's stream, not stray input)
 # Rejection of impossible measurements (a misread tag ID puts a tag on another robot); the unit tests'
@@ -271,16 +271,12 @@ class FusionEngine(object):
             self.tracks.last_output[row] = self.tracks.filter_time[row]
             out.append(Estimate(self.tag_ids[row], float(self.tracks.filter_time[row]), self.bank.x[row].copy(),
                                 self.bank.P[row].copy(), bool(self.tracks.frozen[row])))
-        period = self.config.sensor_timeout
-        # 0.9: a timer tick that comes a little early still counts as a whole period.
-        due_output = published & ~advanced & (now - self.tracks.last_output >= 0.9 * period)
-        # Predictions continue the images' time line; a tag that no camera sees any more (frozen) is
-        # held in place at `now`.
-        target = np.where(self.tracks.frozen, now, self.tracks.last_output + period)
-        reachable = self.tracks.frozen | (target - self.tracks.filter_time <= EXTRAPOLATION * period + 1e-9)
-        rows = np.flatnonzero(due_output & reachable & (target <= now + 1e-9))
+        # A tag that no camera sees any more (frozen) is held in place at `now`, once per tick (0.9: a
+        # timer tick that comes a little early still counts as a whole period).
+        held = published & ~advanced & self.tracks.frozen & (now - self.tracks.last_output >= 0.9 / self.config.frequency)
+        rows = np.flatnonzero(held)
         if len(rows):
-            times = target[rows]
+            times = np.full(len(rows), float(now))
             states, covariances = self.bank.predicted(rows, times - self.tracks.filter_time[rows])
             self.tracks.last_output[rows] = times
             out += [Estimate(self.tag_ids[row], float(t), x, P, bool(self.tracks.frozen[row]))

@@ -50,7 +50,7 @@ def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
     positions, yaws = [], []
     for j in range(ROBOTS):
         errors = fused_errors(fused(recorded, j), tracks[j])
-        assert len(errors) > 300, j
+        assert len(errors) > 12 * 15, j             # one output per frame (15 fps)
         positions += [e[1] for e in errors]
         yaws += [e[2] for e in errors]
         assert max(e[1] for e in errors) < 0.05, 'tag %d reported %.3f m from its robot' % (j, max(e[1] for e in errors))

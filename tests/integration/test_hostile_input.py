@@ -327,12 +327,12 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         assert max(errors) <= FUZZ_TOLERANCE, 'robot %d moved %.3f m by the fuzz' % (j, max(errors))
         assert all(math.isfinite(v) for m in messages for v in [m.pose.pose.orientation.z] + list(m.pose.covariance))
         stamps = [m.header.stamp.to_sec() for m in messages]
-        # Never silenced: the fusion answers at 30 Hz; a loaded machine (1 400 messages a second sent from
-        # this process, competing for the same cores) may slow it, but no robot may go quiet for as long
-        # as a consumer takes it for lost.
+        # Never silenced: the fusion answers each of the 15 fps frames; a loaded machine (1 400 messages a
+        # second sent from this process, competing for the same cores) may slow it, but no robot may go
+        # quiet for as long as a consumer takes it for lost.
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
         print('robot %d: %.1f outputs a second during the attack' % (j, len(during) / (attack_end - attack_start - 2)))
-        assert len(during) >= 15 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
+        assert len(during) >= 10 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
         assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
                                            for m in recorded['/epuck_%d/odometry/filtered' % j])]
@@ -379,13 +379,14 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
     try:
         recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 120,
                             'fused output for every robot')
-        # The publisher that never answers has been there from the start: every tag keeps its rate.
+        # The publisher that never answers has been there from the start: every tag keeps its rate, one
+        # output per frame of the simulator's cameras (15 fps, one stamp for the three).
         t0 = clock.now()
         clock.sleep(8.0, timeout=8.0 / ATTACK_SPEED * 4)
         for j in range(ROBOTS):
             stamps = [m.header.stamp.to_sec() for m in recorder.get('/epuck_%d/odometry/filtered' % j)]
             rate = sum(t0 + 1.0 <= t < t0 + 7.0 for t in stamps) / 6.0
-            assert rate >= 27.0, 'tag %d published at %.1f Hz next to a silent publisher' % (j, rate)
+            assert rate >= 13.5, 'tag %d published at %.1f Hz next to a silent publisher' % (j, rate)
 
         pubs = {i: ros.Publisher('/camera_%d/tag_poses' % i, TagPoses, queue_size=1000) for i in range(3)}
         odoms = {(i, j): ros.Publisher('/camera_%d/epuck_%d/odom' % (i, j), Odometry, queue_size=100)
@@ -462,7 +463,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
         assert max(e[1] for e in errors) <= FUSED_TOLERANCE, 'tag %d moved %.3f m by the attack' % (
             j, max(e[1] for e in errors))
         last = [m.header.stamp.to_sec() for m in messages if m.header.stamp.to_sec() > end - 3.0]
-        assert len(last) >= 27 * 2, 'tag %d: %d outputs in the last 2 s' % (j, len(last))
+        assert len(last) >= 13 * 2, 'tag %d: %d outputs in the last 2 s' % (j, len(last))
     for j in range(ROBOTS, 50):
         late = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
                 if m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5]

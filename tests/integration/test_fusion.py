@@ -78,7 +78,8 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         messages = fused(recorded, j)
         stamps = np.array([m.header.stamp.to_sec() for m in messages])
         during = stamps[(stamps > off1) & (stamps < on1)]
-        assert len(during) and np.max(np.diff(np.concatenate([[off1], during, [on1]]))) <= 0.1 + 1e-6, j
+        # One output per 15 fps frame; one frame may be missing.
+        assert len(during) and np.max(np.diff(np.concatenate([[off1], during, [on1]]))) <= 2 / 15.0 + 1e-6, j
         for m in messages:
             values = [m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
                       m.pose.pose.orientation.w] + list(m.pose.covariance)

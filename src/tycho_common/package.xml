@@ -9,6 +9,7 @@
   <exec_depend>genpy</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>tycho_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -10,12 +10,14 @@ fusion is judged on the same measurements every time.
    tree's ukf_chain.launch with --config, where it is installed), `rosbag play --clock` at real time,
    every fused pose recorded and scored against the ground truth at its stamp: position RMSE, p95,
    max, share above 3 mm, yaw RMSE; overall and split by what the robot was doing — moving, stopped,
-   or stopping/starting (within TRANSITION s after its speed crossed MOVING).
+   or stopping/starting (tycho_sim.evaluation.motion_phases).
 
     tools/ws-env python3 tests/benchmarks/fusion_replay.py [--fusion builtin|robot_localization]
         [--config YAML] [--seed 0] [--robots 20] [--seconds 60] [--cache DIR]
 """
 import argparse
+import hashlib
+import inspect
 import math
 import os
 import subprocess
@@ -30,8 +32,6 @@ sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 from ros_helpers import calibrated_sim_session  # noqa: E402
 
 CONFIG_DIR = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config')
-MOVING = 0.01          # m/s: faster is moving
-TRANSITION = 0.5       # s after the robot's speed crossed MOVING: stopping/starting
 FAR = 3e-3             # m: the share of outputs farther than this is reported
 
 
@@ -109,32 +109,15 @@ def replay(bag, fusion, config, robots):
     return fused, truth
 
 
-def phases(track, stamps):
-    """'moving', 'stopped' or 'stopping/starting' at each stamp, from the truth's speed."""
-    t = track.t
-    speed = np.hypot(np.gradient(track.x, t), np.gradient(track.y, t))
-    moving = speed > MOVING
-    changes = t[1:][moving[1:] != moving[:-1]]
-    out = []
-    for s in stamps:
-        k = int(np.clip(np.searchsorted(t, s), 0, len(t) - 1))
-        before = changes[changes <= s]
-        if len(before) and s - before[-1] <= TRANSITION:
-            out.append('stopping/starting')
-        else:
-            out.append('moving' if moving[k] else 'stopped')
-    return out
-
-
 def score(fused, truth):
-    from tycho_sim.evaluation import TruthTrack, fused_errors
+    from tycho_sim.evaluation import TruthTrack, fused_errors, motion_phases
     rows = {}
     for j, messages in fused.items():
         if len(truth[j]) < 2:
             continue
         track = TruthTrack(truth[j])
         errors = fused_errors(messages, track)
-        for (stamp, position, yaw), phase in zip(errors, phases(track, [e[0] for e in errors])):
+        for (stamp, position, yaw), phase in zip(errors, motion_phases(track, [e[0] for e in errors])):
             for key in ('all', phase):
                 rows.setdefault(key, []).append((position, yaw))
     for key in ('all', 'moving', 'stopping/starting', 'stopped'):
@@ -159,10 +142,14 @@ def main():
     args = parser.parse_args()
     config = args.config or os.path.join(CONFIG_DIR, 'ukf_tycho_absolute.yaml')   # multi_camera.launch's
     os.makedirs(args.cache, exist_ok=True)
-    bag = os.path.join(args.cache, 'seed%d-%drobots-%gs.bag' % (args.seed, args.robots, args.seconds))
+    from tycho_sim.world import RandomWalk
+    motion = hashlib.sha1(inspect.getsource(RandomWalk).encode()).hexdigest()[:8]   # a new motion, a new recording
+    bag = os.path.join(args.cache, 'seed%d-%drobots-%gs-%s.bag' % (args.seed, args.robots, args.seconds, motion))
     if not os.path.exists(bag):
         print('recording %s (%g simulated s at a quarter of real time) …' % (bag, args.seconds))
         record(bag, args.robots, args.seconds, args.seed)
+        # The recording was a rospy node; the replay needs a fresh one, with its own master.
+        os.execv(sys.executable, [sys.executable] + sys.argv)
     fused, truth = replay(bag, args.fusion, config, args.robots)
     print('%s fusion, %s, on %s:' % (args.fusion, os.path.basename(config), os.path.basename(bag)))
     score(fused, truth)

@@ -1,5 +1,5 @@
 """The whole system on the simulated arena with the built-in fusion: accuracy of every robot's fused
-pose, and losing camera 2."""
+pose, also right after a robot stops dead or starts dead, and losing camera 2."""
 import math
 
 import numpy as np
@@ -7,13 +7,14 @@ import pytest
 
 from conftest import ORIGIN_ARG
 from tycho_common.probe import SimClock, TopicRecorder
-from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
+from tycho_sim.evaluation import TRANSITION, TruthTrack, fused_errors, rmse, speed_steps
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
 # Real time on simulated time: the arena paces /clock at real_time_factor 1, the whole pipeline keeps
 # 3 × 15 fps on a 2-core machine (tests/benchmarks/pipeline_realtime.py); waits are in simulated time.
 REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
+FAR = 3e-3     # m: no output of a robot a camera sees is farther than this from it
 
 
 def record_run(ros, launch, calibration_dir, until, **args):
@@ -21,9 +22,11 @@ def record_run(ros, launch, calibration_dir, until, **args):
     since the start, or None: 15 s after every robot is fused); returns (recorded, tracks)."""
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import CameraInfo
+    from tycho_msgs.msg import TagPoses
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     topics['/camera_2/camera/camera_info'] = CameraInfo
+    topics.update({'/camera_%d/tag_poses' % i: TagPoses for i in range(3)})
     recorder = TopicRecorder(ros, topics)
     clock = SimClock(ros)
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
@@ -44,57 +47,87 @@ def fused(recorded, j):
     return recorded['/epuck_%d/odometry/filtered' % j]
 
 
-def test_builtin_fusion_tracks_every_robot(ros, launch, calibration_dir):
+def seen_by(recorded, cameras):
+    """{stamp (s, µs): IDs} of the tags that any of `cameras` reported in its image of that stamp."""
+    seen = {}
+    for i in cameras:
+        for m in recorded['/camera_%d/tag_poses' % i]:
+            seen.setdefault(round(m.header.stamp.to_sec(), 6), set()).update(t.id for t in m.tags)
+    return seen
+
+
+def test_builtin_fusion_tracks_every_robot_through_stops_and_starts(ros, launch, calibration_dir):
     recorded, tracks = record_run(ros, launch, calibration_dir, None, seed=21, **REAL_TIME)
     assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
-    positions, yaws = [], []
+    positions, yaws, steps = [], [], {'stop': [], 'start': []}
     for j in range(ROBOTS):
         errors = fused_errors(fused(recorded, j), tracks[j])
         assert len(errors) > 12 * 15, j             # one output per frame (15 fps)
         positions += [e[1] for e in errors]
         yaws += [e[2] for e in errors]
-        assert max(e[1] for e in errors) < 0.05, 'tag %d reported %.3f m from its robot' % (j, max(e[1] for e in errors))
-    print('fused, default preset: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm; yaw RMSE %.2f deg'
+        worst = max(errors, key=lambda e: e[1])
+        assert worst[1] <= FAR, 'tag %d reported %.2f mm from its robot at %.3f s' % (j, worst[1] * 1e3, worst[0])
+        for t, kind in speed_steps(tracks[j]):
+            after = [e[1] for e in errors if t < e[0] <= t + TRANSITION]
+            if after:
+                steps[kind].append(max(after))
+    print('fused, default preset: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm; yaw RMSE %.2f deg; '
+          'worst within %g s of stopping dead %.2f mm (%d stops), of starting dead %.2f mm (%d starts)'
           % (rmse(positions) * 1e3, np.percentile(positions, 95) * 1e3, max(positions) * 1e3,
-             math.degrees(rmse(yaws))))
-    assert rmse(positions) <= 3e-3
-    assert math.degrees(rmse(yaws)) <= 1.0
+             math.degrees(rmse(yaws)), TRANSITION, max(steps['stop'], default=0) * 1e3, len(steps['stop']),
+             max(steps['start'], default=0) * 1e3, len(steps['start'])))
+    # Each kind happens several times in the run, and every output after one is checked above (≤ 3 mm).
+    assert len(steps['stop']) >= 5 and len(steps['start']) >= 5, steps
+    assert rmse(positions) <= 0.3e-3
+    assert np.percentile(positions, 95) <= 0.45e-3
+    assert math.degrees(rmse(yaws)) <= 0.3
     for j in range(ROBOTS):
         msg = fused(recorded, j)[-1]
         assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link_%d' % j
 
 
 def test_losing_camera_2(ros, launch, calibration_dir):
-    # Simulated seconds: camera 2 off for 10 s, back, then off for 20 s.
-    recorded, tracks = record_run(ros, launch, calibration_dir, 64.0, seed=22,
-                                  camera_outages='[[2,20,30],[2,40,60]]', **REAL_TIME)
+    # Simulated seconds: camera 2 off for 10 s, back, then off for 30 s.
+    recorded, tracks = record_run(ros, launch, calibration_dir, 74.0, seed=22,
+                                  camera_outages='[[2,20,30],[2,40,70]]', **REAL_TIME)
     info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
     gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
     assert len(gaps) == 2, gaps
-    (off1, on1), (off2, _) = gaps
-    assert 8.0 < on1 - off1 < 13.0
-    returned = []
+    (off1, on1), (off2, on2) = gaps
+    assert 8.0 < on1 - off1 < 13.0 and 28.0 < on2 - off2 < 33.0
+    seen = seen_by(recorded, (0, 1))
+    returned, stale = [], 0
     for j in range(ROBOTS):
         messages = fused(recorded, j)
-        stamps = np.array([m.header.stamp.to_sec() for m in messages])
-        during = stamps[(stamps > off1) & (stamps < on1)]
-        # One output per 15 fps frame; one frame may be missing.
-        assert len(during) and np.max(np.diff(np.concatenate([[off1], during, [on1]]))) <= 2 / 15.0 + 1e-6, j
+        stamps = {round(m.header.stamp.to_sec(), 6) for m in messages}
+        # An output at (nearly) every frame in which camera 0 or 1 saw the robot.
+        frames = [t for t, ids in seen.items() if j in ids and (off1 < t < on1 or off2 < t < on2)]
+        missing = [t for t in frames if t not in stamps]
+        assert len(missing) <= 0.01 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (
+            j, len(missing), len(frames))
         for m in messages:
             values = [m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
                       m.pose.pose.orientation.w] + list(m.pose.covariance)
             assert all(map(math.isfinite, values)), 'NaN in tag %d output' % j
         errors = fused_errors(messages, tracks[j])
         assert max(e[2] for e in errors) < math.radians(30), 'tag %d yaw flipped' % j
-        outage = [e[1] for e in errors if off1 < e[0] < on1]
-        assert max(outage) < 0.05, 'tag %d: %.3f m off while camera 2 was out' % (j, max(outage))
+        variance = {m.header.stamp.to_sec(): m.pose.covariance[0] for m in messages}
+        out = [e for e in errors if off1 < e[0] < on1 or off2 < e[0] < on2]
+        live = [e for e in out if j in seen.get(round(e[0], 6), ())]
+        held = [e for e in out if j not in seen.get(round(e[0], 6), ())]
+        if live:
+            worst = max(live, key=lambda e: e[1])
+            assert worst[1] <= FAR, 'tag %d: %.2f mm off at %.2f s, seen by camera 0 or 1 while camera 2 was out' % (
+                j, worst[1] * 1e3, worst[0])
+        # A robot that only camera 2 saw is held at its last pose, its covariance growing: never passed
+        # off as seen.
+        largest_live = max([variance[e[0]] for e in live], default=0.0)
+        assert all(variance[e[0]] > largest_live for e in held), 'tag %d: a held pose looks live' % j
+        stale += len(held)
         back = [e[1] for e in errors if on1 + 1.0 < e[0] < off2]
         assert back, j
         returned += back
-        long_outage = [e[1] for e in errors if off2 + 1.0 < e[0] < off2 + 20.0]
-        assert long_outage and max(long_outage) < 0.05, 'tag %d: %.3f m off in the 20 s outage' % (j, max(long_outage))
-        print('tag %2d: max error %.1f mm in the 10 s outage, %.1f mm in the 20 s one' % (
-            j, max(outage) * 1e3, max(long_outage) * 1e3))
-    # From 1 s after camera 2's return, the error is back to the normal level (RMSE ≤ 3 mm, as above).
-    print('position RMSE from 1 s after the return: %.2f mm' % (rmse(returned) * 1e3))
-    assert rmse(returned) <= 3e-3
+        print('tag %2d: max error %.1f mm seen by camera 0 or 1 while camera 2 was out; %d outputs held'
+              % (j, max([e[1] for e in live], default=0) * 1e3, len(held)))
+    print('%d held outputs in all; position RMSE from 1 s after the return: %.2f mm' % (stale, rmse(returned) * 1e3))
+    assert rmse(returned) <= 0.3e-3

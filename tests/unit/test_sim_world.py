@@ -4,8 +4,11 @@ import math
 
 import numpy as np
 import pytest
+import rospy
 
-from tycho_sim.world import EPUCK_RADIUS, MAX_SPEED, ROBOT_CLEARANCE, build_scene
+from tycho_sim.evaluation import TruthTrack, motion_phases, speed_steps
+from tycho_sim.messages import ground_truth_message
+from tycho_sim.world import EPUCK_RADIUS, MAX_ACCELERATION, MAX_SPEED, ROBOT_CLEARANCE, TagTruth, build_scene
 from tycho_common.board import CALIBRATION_TAG_IDS, GRID_DIM
 
 
@@ -25,6 +28,34 @@ def test_random_walk_stays_inside_apart_and_below_top_speed():
         assert step.max() <= MAX_SPEED * dt + 1e-12
         moved += step.sum()
     assert moved > 50 * 0.03 * 60   # they really move (≥ 3 cm/s on average)
+
+
+def test_robots_stop_dead_and_start_dead():
+    """Pauses are entered and left within one step, as an e-puck's are; runs change speed within the
+    acceleration limit."""
+    scene = build_scene('robots', (3.0, 3.0), list(range(20)), seed=5)
+    dt = 1 / 15.0
+    speeds = []
+    for _ in range(600):
+        scene.step(dt)
+        speeds.append([math.hypot(b.vx, b.vy) for b in scene.bodies])
+    before, after = np.array(speeds[:-1]), np.array(speeds[1:])
+    stops = np.sum((before > 0.05) & (after == 0.0))
+    starts = np.sum((before == 0.0) & (after > 0.05))
+    assert stops >= 40 and starts >= 40, (stops, starts)
+    ramps = (before > 0) & (after > 0)
+    assert np.all(np.abs(after - before)[ramps] <= MAX_ACCELERATION * dt + 1e-9)
+
+
+def test_motion_phases_and_dead_steps_from_the_truth():
+    track = TruthTrack([ground_truth_message(TagTruth(3, 0.0, 0.0, 0.0, v, 0.0, 0.0, {}), rospy.Time.from_sec(t / 15.0))
+                        for t, v in enumerate([0.1] * 15 + [0.0] * 15 + [0.1] * 15)])
+    steps = speed_steps(track)
+    assert [kind for _, kind in steps] == ['stop', 'start']
+    assert [t for t, _ in steps] == pytest.approx([14 / 15.0, 29 / 15.0])
+    stamps = [0.5, 14 / 15.0 + 0.2, 1.5, 2.0, 2.5, 2.9]
+    assert motion_phases(track, stamps) == ['moving', 'stopping/starting', 'stopped', 'stopping/starting',
+                                            'moving', 'moving']
 
 
 def test_ground_truth_is_in_the_board_frame():

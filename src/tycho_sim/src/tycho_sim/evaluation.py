@@ -81,6 +81,7 @@ class TruthTrack(object):
         self.x = np.array([m.pose.pose.position.x for m in messages])
         self.y = np.array([m.pose.pose.position.y for m in messages])
         self.yaw = np.unwrap([yaw_of(m.pose.pose.orientation) for m in messages])
+        self.speed = np.array([math.hypot(m.twist.twist.linear.x, m.twist.twist.linear.y) for m in messages])
 
     def covers(self, t):
         return len(self.t) > 1 and self.t[0] <= t <= self.t[-1]
@@ -88,6 +89,40 @@ class TruthTrack(object):
     def at(self, t):
         return (float(np.interp(t, self.t, self.x)), float(np.interp(t, self.t, self.y)),
                 float(np.interp(t, self.t, self.yaw)))
+
+
+MOVING = 0.01          # m/s: a robot faster than this is moving
+TRANSITION = 0.5       # s after a robot's speed crossed MOVING: it is stopping or starting
+DEAD_STEP = 0.05       # m/s: a change of speed at least this large between two truth samples is dead
+
+
+def speed_steps(track):
+    """[(t, 'stop' | 'start')]: the truth samples before a robot stopped dead (from ≥ DEAD_STEP to below
+    MOVING) or started dead (the other way round) by the next sample."""
+    out = []
+    for k in range(len(track.t) - 1):
+        before, after = track.speed[k], track.speed[k + 1]
+        if before >= DEAD_STEP and after < MOVING:
+            out.append((float(track.t[k]), 'stop'))
+        elif before < MOVING and after >= DEAD_STEP:
+            out.append((float(track.t[k]), 'start'))
+    return out
+
+
+def motion_phases(track, stamps):
+    """'moving', 'stopped' or 'stopping/starting' (within TRANSITION s after the robot's speed crossed
+    MOVING) at each of `stamps`, from the truth."""
+    moving = track.speed > MOVING
+    changes = track.t[:-1][moving[1:] != moving[:-1]]
+    out = []
+    for s in stamps:
+        k = int(np.clip(np.searchsorted(track.t, s), 0, len(track.t) - 1))
+        before = changes[changes <= s]
+        if len(before) and s - before[-1] <= TRANSITION:
+            out.append('stopping/starting')
+        else:
+            out.append('moving' if moving[k] else 'stopped')
+    return out
 
 
 def fused_errors(fused_messages, track):

@@ -141,8 +141,12 @@ class Static(object):
 
 class RandomWalk(object):
     """Seeded random walk of e-pucks: runs of random speed (≤ MAX_SPEED) and turn rate, reached with
-    limited accelerations; a robot whose next step would leave the area or come too close to another
-    stops and turns on the spot instead."""
+    limited accelerations, and pauses (PAUSE_SHARE of the plans). An e-puck's controller sets its wheel
+    speeds directly and its stepper motors follow within milliseconds, so a robot enters a pause by
+    stopping dead and leaves it by starting dead at the next run's speed. A robot whose next step would
+    leave the area or come too close to another also stops dead and turns on the spot instead."""
+
+    PAUSE_SHARE = 0.2
 
     def __init__(self, area_size, seed, max_speed=MAX_SPEED):
         self.half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
@@ -150,11 +154,15 @@ class RandomWalk(object):
         self.max_speed = max_speed
         self.plans = {}
 
-    def _new_plan(self, blocked):
+    def _new_plan(self, blocked, after_pause=False):
+        """A plan: speed, turn rate, seconds left, and whether it is reached at once ('dead')."""
         if blocked:
-            return {'speed': 0.0, 'turn': self.rng.choice([-2.0, 2.0]), 'left': self.rng.uniform(0.3, 1.0)}
+            return {'speed': 0.0, 'turn': self.rng.choice([-2.0, 2.0]), 'left': self.rng.uniform(0.3, 1.0),
+                    'dead': True}
+        if not after_pause and self.rng.uniform() < self.PAUSE_SHARE:
+            return {'speed': 0.0, 'turn': 0.0, 'left': self.rng.uniform(0.5, 2.0), 'dead': True, 'pause': True}
         return {'speed': self.rng.uniform(0.3, 1.0) * self.max_speed,
-                'turn': self.rng.uniform(-1.2, 1.2), 'left': self.rng.uniform(0.5, 3.0)}
+                'turn': self.rng.uniform(-1.2, 1.2), 'left': self.rng.uniform(0.5, 3.0), 'dead': after_pause}
 
     def step(self, bodies, time, dt):
         positions = np.array([[b.x, b.y] for b in bodies])
@@ -162,12 +170,16 @@ class RandomWalk(object):
         for index, body in enumerate(bodies):
             plan = self.plans.get(index)
             if plan is None or plan['left'] <= 0:
-                plan = self.plans[index] = self._new_plan(blocked=False)
+                plan = self.plans[index] = self._new_plan(False, after_pause=bool(plan and plan.get('pause')))
             plan['left'] -= dt
-            current = math.hypot(body.vx, body.vy)
-            speed = current + float(np.clip(plan['speed'] - current, -MAX_ACCELERATION * dt, MAX_ACCELERATION * dt))
-            turn = body.omega + float(np.clip(plan['turn'] - body.omega, -MAX_TURN_ACCELERATION * dt,
-                                              MAX_TURN_ACCELERATION * dt))
+            if plan['dead']:
+                speed, turn = plan['speed'], plan['turn']
+            else:
+                current = math.hypot(body.vx, body.vy)
+                speed = current + float(np.clip(plan['speed'] - current, -MAX_ACCELERATION * dt,
+                                                MAX_ACCELERATION * dt))
+                turn = body.omega + float(np.clip(plan['turn'] - body.omega, -MAX_TURN_ACCELERATION * dt,
+                                                  MAX_TURN_ACCELERATION * dt))
             yaw = body.yaw + turn * dt
             target = positions[index] + speed * dt * np.array([math.cos(yaw), math.sin(yaw)])
             others = np.delete(positions, index, axis=0)

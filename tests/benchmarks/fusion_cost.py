@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Benchmark of the built-in fusion: CPU % of the fusion node (one core = 100 %) with N tags seen by
-three cameras at 15 fps and 30 Hz output, fed synthetic camera frames (tycho_msgs/TagPoses) by a
+three cameras at 15 fps sharing their stamps (so one output per tag and frame), fed synthetic camera frames (tycho_msgs/TagPoses) by a
 separate process which also subscribes to every output, as ARGoS does; then the end-to-end latency, image stamp → fused pose
 received, p50 / p95, of the whole simulated system (multi_camera.launch camera:=sim fusion:=builtin)
 with N robots, in real time and at half speed on simulated time.
@@ -20,7 +20,7 @@ import numpy as np
 from tycho_common.processes import Launches, start_roscore, stop_group
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-UKF_CONFIG = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config', 'ukf_tycho.yaml')
+UKF_CONFIG = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config', 'ukf_tycho_absolute.yaml')   # multi_camera.launch's
 
 
 def feed(tags):
@@ -68,7 +68,7 @@ def measure(tags, seconds, env, home):
         start_cpu, start = cpu_seconds(node_pid), time.time()
         time.sleep(seconds)
         used = (cpu_seconds(node_pid) - start_cpu) / (time.time() - start)
-        print('built-in fusion, %d tags x 3 cameras at 15 fps, 30 Hz output: %.1f %% of one core'
+        print('built-in fusion, %d tags x 3 cameras at 15 fps: %.1f %% of one core'
               % (tags, used * 100))
     finally:
         stop_group(feeder)

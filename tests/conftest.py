@@ -104,13 +104,11 @@ ARENA_ORIGIN = DEFAULT_BOARD_POSE
 ORIGIN_ARG = '[%g,%g,%g]' % ARENA_ORIGIN
 
 
-@pytest.fixture(scope='session')
-def calibration_dir(roscore, ros, ros_home, tmp_path_factory):
-    """Runs transformer_calibration.launch camera:=sim once; the directory it wrote to."""
-    directory = str(tmp_path_factory.mktemp('calibration'))
+def calibrate_sim(roscore, ros, ros_home, tmp_path_factory, camera_output):
+    directory = str(tmp_path_factory.mktemp('calibration_' + camera_output))
     launches = Launches(roscore, ros_home)
     process = launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                             calibration_dir=directory, arena_origin=ORIGIN_ARG)
+                             calibration_dir=directory, arena_origin=ORIGIN_ARG, camera_output=camera_output)
     try:
         process.wait(300)
     except subprocess.TimeoutExpired:
@@ -119,3 +117,16 @@ def calibration_dir(roscore, ros, ros_home, tmp_path_factory):
         launches.stop_all()
         clear_parameters(ros)
     return directory
+
+
+@pytest.fixture(scope='session')
+def calibration_dir(roscore, ros, ros_home, tmp_path_factory):
+    """Runs transformer_calibration.launch camera:=sim once (raw images through image_proc, as the real
+    cameras); the directory it wrote to."""
+    return calibrate_sim(roscore, ros, ros_home, tmp_path_factory, 'raw')
+
+
+@pytest.fixture(scope='session')
+def rectified_calibration_dir(roscore, ros, ros_home, tmp_path_factory):
+    """The same with the simulator's images drawn rectified (camera_output rectified)."""
+    return calibrate_sim(roscore, ros, ros_home, tmp_path_factory, 'rectified')

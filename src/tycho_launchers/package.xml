@@ -19,5 +19,6 @@
   <exec_depend>robot_localization</exec_depend>
   <exec_depend>avt_vimba_camera</exec_depend>
   <exec_depend>image_proc</exec_depend>
+  <exec_depend>image_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>
 </package>

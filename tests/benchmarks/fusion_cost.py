@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Benchmark of the built-in fusion: CPU % of the fusion node (one core = 100 %) with N tags seen by
-three cameras at 15 fps sharing their stamps (so one output per tag and frame), fed synthetic camera frames (tycho_msgs/TagPoses) by a
-separate process which also subscribes to every output, as ARGoS does; then the end-to-end latency, image stamp → fused pose
-received, p50 / p95, of the whole simulated system (multi_camera.launch camera:=sim fusion:=builtin)
+three cameras at 15 fps sharing their stamps (so one output per tag and frame), fed synthetic camera
+frames (tycho_msgs/TagPoses) by a separate process which also subscribes to every output, as ARGoS
+does; then the end-to-end latency, image stamp → fused pose received, p50 / p95, of the whole simulated
+system (multi_camera.launch camera:=sim fusion:=builtin)
 with N robots, in real time and at half speed on simulated time.
 
     tools/ws-env python3 tests/benchmarks/fusion_cost.py [--tags 20 50] [--seconds S] [--no-latency]

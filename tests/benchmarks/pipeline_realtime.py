@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the whole pipeline in real time: the simulated arena (three cameras at 15 fps,
-real_time_factor 1, wall-clock time), three trackers, three transformers and the built-in fusion
-(multi_camera.launch camera:=sim fusion:=builtin). Prints, over --seconds of wall time after a warm-up:
+real_time_factor 1, wall-clock time; by default raw Bayer images through image_proc, as the real
+cameras), three trackers, three transformers and the built-in fusion (multi_camera.launch camera:=sim
+fusion:=builtin). Prints, over --seconds of wall time after a warm-up:
 frames processed of frames sent per camera (stamps of tracker/marker_corners among those of
 camera/camera_info, which the arena publishes with every image), latency image stamp → fused pose
 received (the fusion stamps each output with the newest measurement it used) p50/p95, fused accuracy
@@ -10,6 +11,8 @@ end of the measurement) of every node.
 
     tools/ws-env python3 tests/benchmarks/pipeline_realtime.py [--robots 20] [--seconds 60]
                                                               [--search regions|full]
+                                                              [--camera-output raw|rectified]
+                                                              [--tracker-image image_rect|image_rect_color]
 """
 import argparse
 import math
@@ -35,6 +38,9 @@ def main():
     parser.add_argument('--robots', type=int, default=20)
     parser.add_argument('--seconds', type=float, default=60.0, help='wall seconds measured (600 for the memory run)')
     parser.add_argument('--search', default='regions', help='the trackers\' search (regions or full)')
+    parser.add_argument('--camera-output', default='raw', help='the simulated cameras\' output (raw or rectified)')
+    parser.add_argument('--tracker-image', default='image_rect',
+                        help='what the trackers read (image_rect: grey, or image_rect_color)')
     args = parser.parse_args()
     with calibrated_sim_session('pipeline_benchmark') as (rospy, launches, home, calibration):
         import rosnode
@@ -45,7 +51,8 @@ def main():
         from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
-                       robot_count=args.robots, calibration_dir=calibration, search=args.search)
+                       robot_count=args.robots, calibration_dir=calibration, search=args.search,
+                       camera_output=args.camera_output, tracker_image=args.tracker_image)
         arrivals = []
 
         def fused(msg):
@@ -77,7 +84,8 @@ def main():
         for subscriber in latency:
             subscriber.unregister()
 
-    print('%d robots, search %s, %.0f s at real time (wall clock)' % (args.robots, args.search, wall))
+    print('%d robots, search %s, camera output %s, trackers read %s, %.0f s at real time (wall clock)'
+          % (args.robots, args.search, args.camera_output, args.tracker_image, wall))
     for camera in CAMERAS:
         sent = {m.header.stamp for m in recorded['/%s/camera/camera_info' % camera]}
         done = {m.header.stamp for m in recorded['/%s/tracker/marker_corners' % camera]}

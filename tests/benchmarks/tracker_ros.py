@@ -39,7 +39,7 @@ def run(rospy, launches, home, tags, frames, rate, search):
     received = []
     subscriber = rospy.Subscriber('/camera_0/tracker/positions_stamped', UInt32MultiArray,
                                   lambda m: received.append((len(m.data) - 2) // 9), queue_size=500)
-    publisher = rospy.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=2)
+    publisher = rospy.Publisher('/camera_0/camera/image_rect', Image, queue_size=2)
     launches.start(None, ONE_CAMERA, calibration_dir=home, search=search)
     deadline = time.time() + 60
     while publisher.get_num_connections() == 0 or subscriber.get_num_connections() == 0:

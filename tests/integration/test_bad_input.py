@@ -26,7 +26,7 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
                                    '/camera_0/tracker/positions_stamped': UInt32MultiArray,
                                    '/camera_0/tracker/marker_corners': MarkerCorners})
     positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
-    images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
+    images = ros.Publisher('/camera_0/camera/image_rect', Image, queue_size=10)
     wait_for_subscribers(positions)
     wait_for_subscribers(images)
     recorder.wait_connected(30)

@@ -147,14 +147,14 @@ def test_large_or_deep_crop_files_are_refused_at_start_and_reload(ros, launch, t
     files = hostile_crop_files()
     path.write_text(files[0][1])
     recorder = TopicRecorder(ros, {'/camera_0/tracker/positions_stamped': UInt32MultiArray})
-    images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=2)
+    images = ros.Publisher('/camera_0/camera/image_rect', Image, queue_size=2)
     process = launch.start(None, os.path.join(HERE, 'launch', 'cropped_tracker.launch'), crop_dir=str(tmp_path))
 
     def frame():
         msg = marker_image_message(ros)
         msg.header.stamp = ros.Time.now()
         return msg
-    wait_for_log(process.log_path, 'markers on /camera_0/camera/image_rect_color', 60)
+    wait_for_log(process.log_path, 'markers on /camera_0/camera/image_rect', 60)
     tracker = node_pid(ros, '/camera_0/tracker')
     for k, (name, text, says) in enumerate(files):
         if k:

@@ -14,7 +14,12 @@ ROBOTS = 20
 # Real time on simulated time: the arena paces /clock at real_time_factor 1, the whole pipeline keeps
 # 3 × 15 fps on a 2-core machine (tests/benchmarks/pipeline_realtime.py); waits are in simulated time.
 REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
-FAR = 3e-3     # m: no output of a robot a camera sees is farther than this from it
+# Per camera output of the simulator: on images drawn rectified the measurements are as good as the
+# fusion can use (its own accuracy); through the Bayer mosaic, the lens and image_proc (the real chain)
+# each camera's corners scatter ~8 times more (0.10 px instead of 0.012, median).
+# FAR: no output of a robot a camera sees is farther than this from it (m); RMSE, P95 (m), YAW (deg).
+BOUNDS = {'rectified': dict(FAR=3e-3, RMSE=0.3e-3, P95=0.45e-3, YAW=0.3),
+          'raw': dict(FAR=5e-3, RMSE=0.7e-3, P95=1.2e-3, YAW=0.5)}
 
 
 def record_run(ros, launch, calibration_dir, until, **args):
@@ -56,8 +61,12 @@ def seen_by(recorded, cameras):
     return seen
 
 
-def test_builtin_fusion_tracks_every_robot_through_stops_and_starts(ros, launch, calibration_dir):
-    recorded, tracks = record_run(ros, launch, calibration_dir, None, seed=21, **REAL_TIME)
+@pytest.mark.parametrize('camera_output', ['raw', 'rectified'])
+def test_builtin_fusion_tracks_every_robot_through_stops_and_starts(ros, launch, request, camera_output):
+    bounds = BOUNDS[camera_output]
+    calibration = request.getfixturevalue('calibration_dir' if camera_output == 'raw' else 'rectified_calibration_dir')
+    recorded, tracks = record_run(ros, launch, calibration, None, seed=21, camera_output=camera_output,
+                                  **REAL_TIME)
     assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
     positions, yaws, steps = [], [], {'stop': [], 'start': []}
     for j in range(ROBOTS):
@@ -66,27 +75,29 @@ def test_builtin_fusion_tracks_every_robot_through_stops_and_starts(ros, launch,
         positions += [e[1] for e in errors]
         yaws += [e[2] for e in errors]
         worst = max(errors, key=lambda e: e[1])
-        assert worst[1] <= FAR, 'tag %d reported %.2f mm from its robot at %.3f s' % (j, worst[1] * 1e3, worst[0])
+        assert worst[1] <= bounds['FAR'], 'tag %d reported %.2f mm from its robot at %.3f s' % (
+            j, worst[1] * 1e3, worst[0])
         for t, kind in speed_steps(tracks[j]):
             after = [e[1] for e in errors if t < e[0] <= t + TRANSITION]
             if after:
                 steps[kind].append(max(after))
-    print('fused, default preset: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm; yaw RMSE %.2f deg; '
+    print('fused, default preset, %s images: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm; yaw RMSE %.2f deg; '
           'worst within %g s of stopping dead %.2f mm (%d stops), of starting dead %.2f mm (%d starts)'
-          % (rmse(positions) * 1e3, np.percentile(positions, 95) * 1e3, max(positions) * 1e3,
+          % (camera_output, rmse(positions) * 1e3, np.percentile(positions, 95) * 1e3, max(positions) * 1e3,
              math.degrees(rmse(yaws)), TRANSITION, max(steps['stop'], default=0) * 1e3, len(steps['stop']),
              max(steps['start'], default=0) * 1e3, len(steps['start'])))
-    # Each kind happens several times in the run, and every output after one is checked above (≤ 3 mm).
+    # Each kind happens several times in the run, and every output after one is checked above (≤ FAR).
     assert len(steps['stop']) >= 5 and len(steps['start']) >= 5, steps
-    assert rmse(positions) <= 0.3e-3
-    assert np.percentile(positions, 95) <= 0.45e-3
-    assert math.degrees(rmse(yaws)) <= 0.3
+    assert rmse(positions) <= bounds['RMSE']
+    assert np.percentile(positions, 95) <= bounds['P95']
+    assert math.degrees(rmse(yaws)) <= bounds['YAW']
     for j in range(ROBOTS):
         msg = fused(recorded, j)[-1]
         assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link_%d' % j
 
 
 def test_losing_camera_2(ros, launch, calibration_dir):
+    bounds = BOUNDS['raw']
     # Simulated seconds: camera 2 off for 10 s, back, then off for 30 s.
     recorded, tracks = record_run(ros, launch, calibration_dir, 74.0, seed=22,
                                   camera_outages='[[2,20,30],[2,40,70]]', **REAL_TIME)
@@ -100,10 +111,11 @@ def test_losing_camera_2(ros, launch, calibration_dir):
     for j in range(ROBOTS):
         messages = fused(recorded, j)
         stamps = {round(m.header.stamp.to_sec(), 6) for m in messages}
-        # An output at (nearly) every frame in which camera 0 or 1 saw the robot.
+        # An output at nearly every frame in which camera 0 or 1 saw the robot (the fusion publishes once
+        # per tick: frames that arrive within one tick, when the machine is busy, give one output).
         frames = [t for t, ids in seen.items() if j in ids and (off1 < t < on1 or off2 < t < on2)]
         missing = [t for t in frames if t not in stamps]
-        assert len(missing) <= 0.01 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (
+        assert len(missing) <= 0.05 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (
             j, len(missing), len(frames))
         for m in messages:
             values = [m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
@@ -117,7 +129,7 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         held = [e for e in out if j not in seen.get(round(e[0], 6), ())]
         if live:
             worst = max(live, key=lambda e: e[1])
-            assert worst[1] <= FAR, 'tag %d: %.2f mm off at %.2f s, seen by camera 0 or 1 while camera 2 was out' % (
+            assert worst[1] <= bounds['FAR'], 'tag %d: %.2f mm off at %.2f s, seen by camera 0 or 1 while camera 2 was out' % (
                 j, worst[1] * 1e3, worst[0])
         # A robot that only camera 2 saw is held at its last pose, its covariance growing: never passed
         # off as seen.
@@ -130,4 +142,4 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         print('tag %2d: max error %.1f mm seen by camera 0 or 1 while camera 2 was out; %d outputs held'
               % (j, max([e[1] for e in live], default=0) * 1e3, len(held)))
     print('%d held outputs in all; position RMSE from 1 s after the return: %.2f mm' % (stale, rmse(returned) * 1e3))
-    assert rmse(returned) <= 0.3e-3
+    assert rmse(returned) <= bounds['RMSE']

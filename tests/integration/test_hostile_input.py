@@ -72,7 +72,7 @@ def test_tracker_survives_hostile_images_and_noise_cannot_take_the_machine(ros, 
     (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
     process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
     recorder = TopicRecorder(ros, {'/camera_0/tracker/positions_stamped': UInt32MultiArray})
-    images = ros.Publisher('/camera_0/camera/image_rect_color', Image, queue_size=10)
+    images = ros.Publisher('/camera_0/camera/image_rect', Image, queue_size=10)
     wait_for_subscribers(images)
     recorder.wait_connected(30)
     started = time.time()

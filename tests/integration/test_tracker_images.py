@@ -22,7 +22,7 @@ from tycho_common.probe import TopicRecorder
 
 pytestmark = pytest.mark.integration
 HERE = os.path.dirname(os.path.abspath(__file__))
-IMAGES = '/camera_0/camera/image_rect_color'
+IMAGES = '/camera_0/camera/image_rect'
 POSITIONS = '/camera_0/tracker/positions_stamped'
 
 

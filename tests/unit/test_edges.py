@@ -2,6 +2,7 @@
 simulated arena, and left alone where there is no edge."""
 import cv2
 import numpy as np
+import pytest
 
 from tycho_sim.arena import Arena
 from tycho_common import aruco
@@ -57,16 +58,18 @@ def test_no_edge_keeps_the_input_corners():
     assert corners_from_edges(flat, np.zeros((0, 4, 2))).shape == (0, 4, 2)
 
 
-def test_simulated_arena_corners_closer_than_opencvs():
-    arena = Arena(scenario='robots', robot_ids=range(20), seed=2, realism='default')
+@pytest.mark.parametrize('output, bound', [('rectified', 0.5), ('raw', 0.8)])
+def test_simulated_arena_corners_closer_than_opencvs(output, bound):
+    """Also through the lens, the Bayer mosaic and image_proc's resampling, which blur the edges
+    (p95 0.72 px there, against 0.44 px on images drawn rectified)."""
+    arena = Arena(scenario='robots', robot_ids=range(20), seed=2, realism='default', camera_output=output)
     detector = MarkerDetector(parameter_overrides={'minMarkerPerimeterRate': 0.015, 'cornerRefinementWinSize': 2})
     before, after = [], []
     for _ in range(3):
         arena.step(0.8)
         frames, truths = arena.render(), arena.ground_truth()
         truth_of = {t.tag_id: t for t in truths}
-        for camera, frame in zip(arena.cameras, frames):
-            grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        for camera, grey in zip(arena.cameras, arena.tracked_images(frames)):
             ids, corners = detector.detect(grey)
             refined = corners_from_edges(grey, corners)
             for tag_id, found, better in zip(ids.tolist(), corners, refined):
@@ -76,7 +79,7 @@ def test_simulated_arena_corners_closer_than_opencvs():
                     after.append(np.hypot(*(better - true).T).mean())
     assert len(after) > 60
     assert np.median(after) < 0.6 * np.median(before)
-    assert np.percentile(after, 95) < 0.5
+    assert np.percentile(after, 95) < bound
 
 
 def test_markers_of_different_sizes_in_one_image():

@@ -134,9 +134,17 @@ def test_the_simulators_images_serialise_as_genpys():
     stamp = genpy.Time(1797000000, 123456789)
     msg = Image(height=7, width=5, encoding='bgr8', step=15, data=frame.tobytes())
     msg.header.seq, msg.header.stamp, msg.header.frame_id = 12, stamp, 'camera_2'
-    prebuilt = SerializedImage(image_parts(frame, stamp, 'camera_2'))
+    prebuilt = SerializedImage(image_parts(frame, stamp, 'camera_2', 'bgr8'))
     prebuilt.header.seq = 12                                     # as rospy sets it before serialising
     stream = io.BytesIO()
     prebuilt.serialize(stream)
     assert stream.getvalue() == bytes(serialised(msg))
+    mosaic = frame[..., 0].copy()
+    raw = Image(height=7, width=5, encoding='bayer_rggb8', step=5, data=mosaic.tobytes())
+    raw.header.seq, raw.header.stamp, raw.header.frame_id = 12, stamp, 'camera_2'
+    prebuilt = SerializedImage(image_parts(mosaic, stamp, 'camera_2', 'bayer_rggb8'))
+    prebuilt.header.seq = 12
+    stream = io.BytesIO()
+    prebuilt.serialize(stream)
+    assert stream.getvalue() == bytes(serialised(raw))
     assert (SerializedImage._type, SerializedImage._md5sum, SerializedImage._has_header) == (Image._type, Image._md5sum, True)

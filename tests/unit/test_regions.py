@@ -111,7 +111,7 @@ def free_spot(scene, candidates):
 
 
 def test_same_detections_as_the_full_frame_search_entering_leaving_and_reappearing():
-    arena = Arena(robot_ids=range(20), seed=6, realism='clean')
+    arena = Arena(robot_ids=range(20), seed=6, realism='clean', camera_output='rectified')
     full, regions = trackers()
     renderer = arena.renderers[0]                 # camera 0 sees half the arena: robots enter and leave it
     episode, last_full, waited, moved, found_again = {}, {}, [], None, False

@@ -25,17 +25,18 @@ def whole_tag_inside(camera, marker_corners):
     return camera.sees(tag_corners)
 
 
-@pytest.mark.parametrize('seed', [0, 1])
-def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
-    arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean')
+@pytest.mark.parametrize('seed, output, bound', [(0, 'rectified', 0.2), (1, 'rectified', 0.2), (0, 'raw', 0.7)])
+def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed, output, bound):
+    """Also through a lens and a Bayer mosaic, rectified as image_proc does it."""
+    arena = Arena(scenario='robots', robot_ids=range(50), seed=seed, realism='clean', camera_output=output)
     with open(PIPELINE_DETECTOR) as stream:
         tracker = MarkerTracker.from_config(dict(yaml.safe_load(stream), search='full'))   # each frame on its own
     checked = 0
     for _ in range(2):
         arena.step(1.1)
         frames, truths = arena.render(), arena.ground_truth()
-        for camera, frame in zip(arena.cameras, frames):
-            ids, corners = tracker.markers(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+        for camera, grey in zip(arena.cameras, arena.tracked_images(frames)):
+            ids, corners = tracker.markers(grey)
             found = dict(zip(ids.tolist(), corners))
             assert set(found) <= {t.tag_id for t in truths}
             for truth in truths:
@@ -44,7 +45,7 @@ def test_clean_preset_every_visible_tag_detected_at_its_true_corners(seed):
                     continue
                 assert truth.tag_id in found, (camera.name, truth.tag_id)
                 error = np.hypot(*(found[truth.tag_id] - true_corners).T)
-                assert error.max() < 0.2, (camera.name, truth.tag_id, error)
+                assert error.max() < bound, (camera.name, truth.tag_id, error)
                 checked += 1
     assert checked > 150
 
@@ -56,7 +57,7 @@ def test_default_preset_misses_some_tags_but_finds_most():
     for _ in range(5):
         arena.step(0.7)
         frames, truths = arena.render(), arena.ground_truth()
-        for camera, frame in zip(arena.cameras, frames):
+        for camera, frame in zip(arena.cameras, arena.tracked_images(frames)):
             ids, _ = detector.detect(frame)
             seen = {t.tag_id for t in truths if camera.name in t.corners}
             visible += len(seen)
@@ -86,7 +87,7 @@ def test_a_frame_is_the_same_whatever_was_rendered_before():
 
 def test_misreads_on_purpose_show_in_one_camera_only():
     from tycho_sim.misreads import decoys, misread_rng
-    arena = Arena(scenario='robots', robot_ids=range(10), seed=3, realism='clean')
+    arena = Arena(scenario='robots', robot_ids=range(10), seed=3, realism='clean', camera_output='rectified')
     with open(PIPELINE_DETECTOR) as stream:
         tracker = MarkerTracker.from_config(dict(yaml.safe_load(stream), search='full'))   # each frame on its own
     camera, renderer = arena.cameras[2], arena.renderers[2]

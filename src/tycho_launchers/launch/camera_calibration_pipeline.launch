@@ -3,13 +3,14 @@
        namespace camera_<index>: [real camera driver] → tracker → calibrator. -->
   <arg name="index" doc="camera index: 0, 1 or 2"/>
   <arg name="camera" doc="vimba | sim"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (Bayer images through image_proc) | rectified (no image_proc)"/>
   <arg name="calibration_dir" doc="where camera_INDEX_transformer.yaml is written"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the calibrator reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="frames" doc="qualifying frames averaged"/>
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
 
-  <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
+  <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="false"/>
     <rosparam command="load" file="$(arg detector_config)"/>

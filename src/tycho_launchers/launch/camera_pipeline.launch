@@ -2,23 +2,26 @@
   <!-- One camera's pipeline, included by multi_camera.launch inside namespace camera_<index>:
        [real camera driver] → [cropper] → tracker → transformer. -->
   <arg name="index" doc="camera index: 0, 1 or 2"/>
-  <arg name="camera" doc="vimba (the real camera driver) | sim (the simulated arena, started once elsewhere)"/>
+  <arg name="camera" doc="vimba (the real camera driver) | sim (the simulated arena, started once elsewhere) | video (image_publisher; camera_source.launch)"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (Bayer images through image_proc) | rectified (no image_proc)"/>
   <arg name="crop" doc="true: only the region of interest of crop_dir/camera_INDEX_cropper.yaml is tracked"/>
   <arg name="crop_dir" doc="directory of camera_INDEX_cropper.yaml"/>
   <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the transformer reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
+  <arg name="tracker_image" default="image_rect" doc="what the tracker reads: image_rect (image_proc's grey image) | image_rect_color"/>
   <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
-  <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
+  <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <!-- The tracker masks its images itself with the cropper's file (no second copy of every image);
        the cropper still serves image_cropped to any other consumer, on demand. -->
   <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen" clear_params="true">
     <param name="polygon_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
   </node>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
+    <remap from="camera/image_rect" to="camera/$(arg tracker_image)"/>
     <param name="crop" value="$(arg crop)"/>
     <param name="search" value="$(arg search)"/>
     <param if="$(arg crop)" name="crop_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>

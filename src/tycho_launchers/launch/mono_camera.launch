@@ -1,6 +1,6 @@
 <launch>
   <!-- One Allied Vision GigE camera through avt_vimba_camera (template of its release 1.1.0), with
-       image_proc debayering and rectifying into camera/image_rect_color. Included, inside the
+       image_proc (image_proc.launch) debayering and rectifying into camera/image_rect(_color). Included, inside the
        camera_<i> namespace, by mono_camera_<i>.launch, which sets the per-camera values. -->
   <arg name="name" default="camera"/>
   <arg name="ip" doc="camera IP address (Vimba Viewer shows it)"/>
@@ -62,9 +62,7 @@
   <arg name="iris_video_level_min" default="110"/>
   <arg name="iris_video_level_max" default="110"/>
 
-  <group if="$(arg image_proc)" ns="$(arg name)">
-    <node pkg="image_proc" type="image_proc" name="image_proc"/>
-  </group>
+  <include if="$(arg image_proc)" ns="$(arg name)" file="$(find tycho_launchers)/launch/image_proc.launch"/>
   <node name="$(arg name)" pkg="avt_vimba_camera" type="mono_camera_node" output="screen">
     <param name="guid" value="$(arg guid)"/>
     <param name="ip" value="$(arg ip)"/>

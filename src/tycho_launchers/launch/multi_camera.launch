@@ -3,7 +3,7 @@
          roslaunch tycho_launchers multi_camera.launch [camera:=vimba|sim] [crop:=false]
        Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
        of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
-  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
+  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena; video: video files or webcams (videos)"/>
   <arg name="crop" default="false" doc="true: track only each camera's region of interest (cropper_calibration.launch makes them)"/>
   <arg name="crop_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_cropper') + '/config')"
@@ -16,7 +16,12 @@
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
   <arg name="id_confirmation" default="true" doc="true: each transformer publishes a tag once its ID is confirmed (new or jumping IDs seen in 2 of 3 frames, tag-sized, not inside another marker); false: every detection, as the original"/>
   <arg name="search" default="regions" doc="regions: each tracker searches around its tags' predicted positions and one eighth of the image per frame (a new tag is found within 16 frames, 1.1 s at 15 fps, 99 % of them within 8, 0.53 s; tycho_tracker.regions); full: the whole image every frame, as the original"/>
+  <arg name="tracker_image" default="image_rect" doc="what the trackers read: image_rect (image_proc's rectified grey image: a third of the bytes) | image_rect_color"/>
   <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/marker_corners); false: whole pixels (tracker/positions_stamped), as the original"/>
+  <arg name="videos" default="" doc="video: comma-separated, one per camera index 0, 1, 2: a video file (e.g. one video_dir recorded), or a webcam's device (/dev/video0) or number; a camera left empty (or off the end) is not started"/>
+  <arg name="video_fps" default="15" doc="video: frames published per second"/>
+  <arg name="camera_info_dir" default="$(find tycho_launchers)/config" doc="video: directory of the cameras' intrinsics, camera_I_calibration.yaml (camera_calibration's; tycho_sim/config for a video of the simulated arena)"/>
+  <arg name="video_dir" default="" doc="non-empty: every camera's debayered images also go to VIDEO_DIR/camera_I.mkv (lossless; camera:=video videos:=… plays them back); vimba, or sim with camera_output raw"/>
   <arg name="fusion" default="robot_localization"
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
   <arg name="ukf_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"
@@ -35,9 +40,11 @@
   <arg name="robot_count" default="20" doc="sim: number of e-pucks"/>
   <arg name="seed" default="0" doc="sim: random seed"/>
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (Bayer images with lens distortion, through image_proc, as the real cameras) | rectified (drawn rectified, no image_proc; cheaper)"/>
   <arg name="arena_origin" default="" doc="sim: pose of the calibration board (keep the value used at calibration); empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
   <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
+  <arg name="sim_camera_info_dir" default="" doc="sim: where the simulated cameras keep calibrations that camera_calibration commits (camera_I_calibration.yaml); empty: each publishes its lens as it is"/>
   <arg name="camera_outages" default="[]" doc="sim: cameras switched off, [[index, start s, end s], ...]"/>
   <arg name="wrong_id_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen as another ID"/>
   <arg name="far_jump_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen again elsewhere"/>
@@ -47,10 +54,12 @@
     <arg name="robot_count" value="$(arg robot_count)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realism" value="$(arg realism)"/>
+    <arg name="camera_output" value="$(arg camera_output)"/>
     <arg name="arena_origin" value="$(arg arena_origin)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="camera_outages" value="$(arg camera_outages)"/>
+    <arg name="camera_info_dir" value="$(arg sim_camera_info_dir)"/>
     <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
     <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
   </include>
@@ -76,13 +85,16 @@
     <arg name="min_free_gb" value="$(arg min_free_gb)"/>
   </include>
 
-  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[0].strip() != '')" ns="camera_0"
+           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
     <arg name="index" value="0"/>
   </include>
-  <include ns="camera_1" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[1].strip() != '')" ns="camera_1"
+           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
     <arg name="index" value="1"/>
   </include>
-  <include ns="camera_2" file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
+  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[2].strip() != '')" ns="camera_2"
+           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
     <arg name="index" value="2"/>
   </include>
 </launch>

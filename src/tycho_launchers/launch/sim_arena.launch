@@ -1,16 +1,20 @@
 <launch>
-  <!-- The simulated arena in place of the three real cameras: images and camera_info on
-       /camera_<i>/camera/{image_rect_color,camera_info} (the names the real drivers and image_proc
-       give), ground truth on /sim/epuck_<j>/ground_truth. -->
+  <!-- The simulated arena in place of the three real cameras: as their drivers do, raw Bayer images
+       through each camera's lens on /camera_<i>/camera/image_raw and camera_info on
+       /camera_<i>/camera/camera_info (camera_source.launch runs image_proc on them), or with
+       camera_output rectified, image_proc's /camera_<i>/camera/image_rect_color drawn directly;
+       ground truth on /sim/epuck_<j>/ground_truth. -->
   <arg name="scenario" default="robots" doc="robots | static | calibration_board | dictionary"/>
   <arg name="robot_count" default="20" doc="number of e-pucks (robots, static)"/>
   <arg name="robot_ids" default="[]" doc="tag IDs of the e-pucks, e.g. [3, 5, 8]; [] means 0 … robot_count − 1"/>
   <arg name="seed" default="0" doc="seed of placement, motion and noise"/>
   <arg name="rate" default="15" doc="frames per second (simulated time)"/>
   <arg name="realism" default="default" doc="image effects: default | clean"/>
+  <arg name="camera_output" default="raw" doc="raw: Bayer images with lens distortion on camera/image_raw, as the real cameras | rectified: bgr8 on camera/image_rect_color, drawn as image_proc would make it (cheaper)"/>
   <arg name="real_time_factor" default="1.0" doc="below 1 runs slower than real time (use with use_sim_time)"/>
   <arg name="use_sim_time" default="false" doc="publish /clock and stamp with simulated time"/>
   <arg name="arena_origin" default="" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
+  <arg name="camera_info_dir" default="" doc="where the simulated cameras keep their calibrations (camera_I_calibration.yaml, as camera_calibration's COMMIT stores them through camera/set_camera_info); empty: each camera publishes its lens as it is"/>
   <arg name="camera_outages" default="[]" doc="cameras switched off: [[index, start s, end s], ...] (simulated time)"/>
   <arg name="wrong_id_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen as another ID (misreads on purpose)"/>
   <arg name="far_jump_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen again elsewhere (misreads on purpose)"/>
@@ -23,10 +27,12 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="realism" value="$(arg realism)"/>
+    <param name="camera_output" value="$(arg camera_output)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <rosparam if="$(eval arena_origin != '')" param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
     <rosparam param="camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
     <param name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
     <param name="far_jump_rate" value="$(arg far_jump_rate)"/>
+    <param name="camera_info_dir" value="$(arg camera_info_dir)"/>
   </node>
 </launch>

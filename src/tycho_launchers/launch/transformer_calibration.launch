@@ -16,6 +16,7 @@
   <arg name="timeout" default="600" doc="s before the supervisor gives up"/>
   <!-- Simulated arena only. -->
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (Bayer images with lens distortion, through image_proc, as the real cameras) | rectified (drawn rectified, no image_proc; cheaper)"/>
   <arg name="arena_origin" default="" doc="sim: pose [x, y, yaw] of the board in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
 
@@ -25,6 +26,7 @@
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
     <arg name="scenario" value="calibration_board"/>
     <arg name="realism" value="$(arg realism)"/>
+    <arg name="camera_output" value="$(arg camera_output)"/>
     <arg name="arena_origin" value="$(arg arena_origin)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
   </include>

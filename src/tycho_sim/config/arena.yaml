@@ -2,7 +2,8 @@
 # tracking area, x along its length, z up. Camera 2 hangs high in the centre and sees the whole area;
 # cameras 0 and 1 hang lower on either side, rotated by 90°, each covering one half with overlap.
 # position: camera centre in the world, metres; yaw: direction of the image x axis in the world, rad.
-# The cameras look straight down; intrinsics come from the camera_info files next to this one.
+# The cameras look straight down; their lenses (K, distortion D) and rectified cameras (P) are the
+# camera_info files next to this one.
 area_size: [3.0, 3.0]
 cameras:
   - name: camera_0

@@ -2,11 +2,13 @@
 import math
 import os
 
+import cv2
 import numpy as np
 import yaml
 
 from tycho_common.paths import package_dir
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
+from tycho_sim.lens import Rectifier
 from tycho_sim.render import PRESETS, CameraRenderer
 from tycho_sim.world import TAG_HEIGHT, build_scene
 
@@ -46,18 +48,22 @@ def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
 
 
 class Arena(object):
-    """Scene + cameras + renderers. `step()` advances by `dt`, `render()` films all cameras."""
+    """Scene + cameras + renderers. `step()` advances by `dt`, `render()` films all cameras.
+    camera_output: 'raw' (what a camera driver sends: tycho_sim.lens) or 'rectified' (what image_proc
+    makes of it, drawn directly: cheaper, for unit-level runs)."""
 
     def __init__(self, scenario='robots', robot_ids=tuple(range(20)), seed=0, realism='default',
-                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0)):
+                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw'):
         if isinstance(realism, str):
             if realism not in PRESETS:
                 raise ValueError('unknown realism preset %r (one of %s)' % (realism, ', '.join(PRESETS)))
             realism = PRESETS[realism]
         self.area_size, self.cameras = load_layout(layout_path, resolution)
         self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
-        self.renderers = [CameraRenderer(cam, realism, seed * 1000 + i) for i, cam in enumerate(self.cameras)]
+        self.renderers = [CameraRenderer(cam, realism, seed * 1000 + i, output=camera_output)
+                          for i, cam in enumerate(self.cameras)]
         self.frame = 0
+        self._rectifiers = None
 
     @property
     def time(self):
@@ -68,8 +74,18 @@ class Arena(object):
         self.frame += 1
 
     def render(self):
-        """One bgr8 image per camera, in camera order: frame `self.frame` (the steps taken)."""
+        """One image per camera as it sends it (camera_output: raw bayer_rggb8 or rectified bgr8), in
+        camera order: frame `self.frame` (the steps taken)."""
         return [renderer.render(self.scene, self.frame) for renderer in self.renderers]
+
+    def tracked_images(self, frames):
+        """The grey rectified image each tracker reads of `frames` (render's): image_proc's image_rect
+        of a raw frame (tycho_sim.lens.Rectifier), or the rectified frame in grey."""
+        if self.renderers[0].raw:
+            if self._rectifiers is None:
+                self._rectifiers = [Rectifier(camera.info) for camera in self.cameras]
+            return [rectifier.mono(frame) for rectifier, frame in zip(self._rectifiers, frames)]
+        return [cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) for frame in frames]
 
     def ground_truth(self):
         return self.scene.ground_truth(self.cameras)

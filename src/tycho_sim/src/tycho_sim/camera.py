@@ -1,14 +1,22 @@
-"""Pinhole cameras that look straight down on the arena, and their camera_info YAML files.
+"""Cameras that look straight down on the arena, and their camera_info YAML files.
 
 World frame: on the floor, origin at the centre of the tracking area, z up. A camera's `yaw` is the
 direction, in the world, of its image x axis; its image y axis is then yaw − 90° (the image is the view
 from above, not mirrored) and its optical axis points straight down. Pixel coordinates follow OpenCV:
 pixel centres at integers.
+
+A camera's calibration file is its camera_info: the lens (camera matrix K, plumb_bob distortion D) of
+its raw images, and the rectified pinhole P that image_proc resamples them into, the image the
+tracker sees.
 """
 import math
+import os
 
 import numpy as np
 import yaml
+
+from tycho_common.files import write_atomically
+from tycho_sim.lens import Lens
 
 
 class CalibrationFileError(ValueError):
@@ -82,16 +90,21 @@ def scaled_camera_info(info, width, height):
 
 
 class Camera(object):
-    """A rectified pinhole camera (projection matrix P) looking straight down from `position`."""
+    """A camera looking straight down from `position`: its lens (K, D) makes the raw image, its
+    rectified pinhole P (square pixels) the image that the tracker sees."""
 
     def __init__(self, name, info, position, yaw):
         fx, cx, fy, cy = info['P'][0], info['P'][2], info['P'][5], info['P'][6]
         if abs(fx - fy) > 1e-9 * fx:
-            raise ValueError('camera %s: fx and fy differ; the simulated arena needs square pixels' % name)
+            raise ValueError('camera %s: fx and fy of the projection matrix differ; the simulated arena needs '
+                             'square pixels' % name)
+        if any(abs(v - e) > 1e-12 for v, e in zip(info['R'], (1, 0, 0, 0, 1, 0, 0, 0, 1))):
+            raise ValueError('camera %s: a simulated camera\'s rectification matrix must be the identity' % name)
         self.name = name
         self.info = info
         self.width, self.height = info['width'], info['height']
         self.focal, self.cx, self.cy = fx, cx, cy
+        self.lens = Lens(info['K'], info['D'], (self.width, self.height))
         self.position = np.asarray(position, np.float64)
         self.yaw = float(yaw)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
@@ -99,27 +112,41 @@ class Camera(object):
         self.rotation = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
     def project(self, points):
-        """Pixel coordinates (…, 2) of world points (…, 3)."""
+        """Rectified pixel coordinates (…, 2) of world points (…, 3)."""
         rel = (np.asarray(points, np.float64) - self.position) @ self.rotation.T
         return np.stack([self.focal * rel[..., 0] / rel[..., 2] + self.cx,
                          self.focal * rel[..., 1] / rel[..., 2] + self.cy], axis=-1)
 
+    def project_raw(self, points):
+        """Raw (distorted) pixel coordinates (…, 2) of world points (…, 3)."""
+        rel = (np.asarray(points, np.float64) - self.position) @ self.rotation.T
+        K = self.lens.K
+        ideal = np.stack([K[0, 0] * rel[..., 0] / rel[..., 2] + K[0, 2],
+                          K[1, 1] * rel[..., 1] / rel[..., 2] + K[1, 2]], axis=-1)
+        return self.lens.raw_from_ideal(ideal)
+
     def metres_per_pixel(self, height):
-        """Ground sampling distance on the horizontal plane at `height`."""
+        """Ground sampling distance of the rectified image on the horizontal plane at `height`."""
         return (self.position[2] - height) / self.focal
 
-    def world_to_pixel_affine(self, height):
-        """2×3 matrix A with pixel = A · (x, y, 1) for world points on the plane z = `height`.
+    def plane_affine(self, height, matrix):
+        """2×3 matrix A with pixel = A · (x, y, 1) for world points on the plane z = `height`, in the
+        pinhole image of camera `matrix` (3 × 3: P's for rectified pixels, K for the lens's ideal ones).
 
-        Exact, because the image plane is parallel to that plane (a similarity transform).
+        Exact, because the image plane is parallel to that plane.
         """
-        k = 1.0 / self.metres_per_pixel(height)
-        r = self.rotation[:2, :2] * k
-        offset = np.array([self.cx, self.cy]) - r @ self.position[:2]
-        return np.hstack([r, offset[:, None]])
+        matrix = np.asarray(matrix, np.float64)
+        depth = self.position[2] - height
+        linear = np.diag([matrix[0, 0], matrix[1, 1]]) @ self.rotation[:2, :2] / depth
+        offset = matrix[:2, 2] - linear @ self.position[:2]
+        return np.hstack([linear, offset[:, None]])
+
+    def world_to_pixel_affine(self, height):
+        """plane_affine of the rectified image."""
+        return self.plane_affine(height, [[self.focal, 0, self.cx], [0, self.focal, self.cy], [0, 0, 1]])
 
     def unproject(self, pixels, height):
-        """World points (…, 3) on the plane z = `height` seen at `pixels` (…, 2)."""
+        """World points (…, 3) on the plane z = `height` seen at rectified `pixels` (…, 2)."""
         a = self.world_to_pixel_affine(height)
         inverse = np.linalg.inv(a[:, :2])
         xy = (np.asarray(pixels, np.float64) - a[:, 2]) @ inverse.T
@@ -131,3 +158,69 @@ class Camera(object):
         lo, hi_x, hi_y = -0.5 + margin, self.width - 0.5 - margin, self.height - 0.5 - margin
         return bool(np.all((pixels[..., 0] >= lo) & (pixels[..., 0] <= hi_x)
                            & (pixels[..., 1] >= lo) & (pixels[..., 1] <= hi_y)))
+
+
+def uncalibrated_camera_info(name, width, height):
+    """The camera_info of a camera without a calibration, as camera drivers publish it: every matrix
+    zero (image_proc then does not rectify)."""
+    return {'camera_name': name, 'width': int(width), 'height': int(height), 'distortion_model': '',
+            'D': [], 'K': [0.0] * 9, 'R': [0.0] * 9, 'P': [0.0] * 12}
+
+
+def camera_info_problem(info, width, height):
+    """Why `info` (a load_camera_info dict) cannot be a calibration of a `width` × `height` camera, or
+    None: the size, the matrices' lengths, finite values, positive focal lengths, plumb_bob's 5 (or 8,
+    rational) coefficients."""
+    if (info['width'], info['height']) != (width, height):
+        return 'a calibration of %d × %d images for a camera of %d × %d' % (info['width'], info['height'],
+                                                                            width, height)
+    if (len(info['K']), len(info['R']), len(info['P'])) != (9, 9, 12):
+        return 'K, R and P need 9, 9 and 12 values'
+    values = list(info['K']) + list(info['R']) + list(info['P']) + list(info['D'])
+    if not all(math.isfinite(v) for v in values):
+        return 'a value that is not a finite number'
+    if not (info['K'][0] > 0 and info['K'][4] > 0 and info['P'][0] > 0 and info['P'][5] > 0):
+        return 'focal lengths must be positive (fx %g, fy %g in K)' % (info['K'][0], info['K'][4])
+    lengths = {'plumb_bob': (5,), 'rational_polynomial': (8,)}
+    if len(info['D']) not in lengths.get(info['distortion_model'], ()):
+        return 'distortion model %r with %d coefficients (plumb_bob has 5, rational_polynomial 8)' % (
+            info['distortion_model'], len(info['D']))
+    return None
+
+
+class CameraInfoStore(object):
+    """The camera_info a simulated camera publishes, and where set_camera_info stores a new one, as a
+    driver's camera_info_manager does: `directory`/<camera>_calibration.yaml. Without a directory the
+    camera publishes its lens's truth (a perfectly calibrated camera) and refuses to be calibrated."""
+
+    def __init__(self, camera, directory=''):
+        self.camera, self.directory = camera, directory
+        self.path = os.path.join(directory, '%s_calibration.yaml' % camera.name) if directory else ''
+        self.loaded_from = ''
+        if not directory:
+            self.info = camera.info
+        elif os.path.exists(self.path):
+            self.info = load_camera_info(self.path)
+            self.loaded_from = self.path
+        else:
+            self.info = uncalibrated_camera_info(camera.name, camera.width, camera.height)
+
+    @property
+    def calibrated(self):
+        return self.info['K'][0] > 0
+
+    def store(self, info):
+        """(success, status message) of making `info` this camera's calibration."""
+        if not self.directory:
+            return False, ('%s: the simulator was started without ~camera_info_dir: it publishes its lens as '
+                           'it is and keeps no calibration' % self.camera.name)
+        info = dict(info, camera_name=self.camera.name)
+        problem = camera_info_problem(info, self.camera.width, self.camera.height)
+        if problem:
+            return False, '%s: calibration refused: %s' % (self.camera.name, problem)
+        try:
+            write_atomically(self.path, camera_info_yaml(info))
+        except OSError as error:
+            return False, '%s: cannot write %s: %s' % (self.camera.name, self.path, error)
+        self.info = info
+        return True, 'stored in %s' % self.path

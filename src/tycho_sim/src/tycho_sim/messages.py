@@ -2,6 +2,7 @@
 import math
 import struct
 
+import cv2
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image
 
@@ -13,17 +14,29 @@ _UINT, _UINT2, _UINT3, _FLAG_UINT = struct.Struct('<I'), struct.Struct('<2I'), s
 SerializedImage = serialized_class(Image)
 
 
-def image_parts(frame, stamp, frame_id):
-    """A uint8 H × W × 3 array as a serialised sensor_msgs/Image (bgr8), in two parts: the fields, then
-    a view of the pixels (published with tycho_common.serialized, the pixels are copied once, into
-    rospy's buffer; genpy's serialisation copies a 6 MB frame three times, and the arena sends 45 a
-    second)."""
+#: The image topics (in the camera's camera/ namespace) and encodings a simulated camera publishes, per
+#: camera_output: a driver's raw images, or what image_proc makes of them.
+CAMERA_TOPICS = {'raw': (('image_raw', 'bayer_rggb8'),),
+                 'rectified': (('image_rect_color', 'bgr8'), ('image_rect', 'mono8'))}
+
+
+def in_encoding(picture, encoding):
+    """A rendered picture (bayer_rggb8 or bgr8) in `encoding` (itself, or mono8 of a bgr8 one)."""
+    return cv2.cvtColor(picture, cv2.COLOR_BGR2GRAY) if encoding == 'mono8' and picture.ndim == 3 else picture
+
+
+def image_parts(frame, stamp, frame_id, encoding):
+    """A uint8 H × W (× channels) array as a serialised sensor_msgs/Image in `encoding` (bgr8,
+    bayer_rggb8), in two parts: the fields, then a view of the pixels (published with
+    tycho_common.serialized, the pixels are copied once, into rospy's buffer; genpy's serialisation
+    copies a frame three times, and the arena sends 45 a second)."""
     height, width = frame.shape[:2]
-    name, encoding = frame_id.encode('utf-8'), b'bgr8'
+    channels = frame.shape[2] if frame.ndim == 3 else 1
+    name, encoding = frame_id.encode('utf-8'), encoding.encode('ascii')
     pixels = memoryview(np.ascontiguousarray(frame, np.uint8)).cast('B')
     head = b''.join([_UINT3.pack(0, stamp.secs, stamp.nsecs), _UINT.pack(len(name)), name,
-                     _UINT2.pack(height, width), _UINT.pack(len(encoding)), encoding, _FLAG_UINT.pack(0, width * 3),
-                     _UINT.pack(len(pixels))])
+                     _UINT2.pack(height, width), _UINT.pack(len(encoding)), encoding,
+                     _FLAG_UINT.pack(0, width * channels), _UINT.pack(len(pixels))])
     return [head, pixels]
 
 
@@ -36,6 +49,13 @@ def camera_info_message(info, stamp, frame_id):
     msg.distortion_model = info['distortion_model']
     msg.D, msg.K, msg.R, msg.P = list(info['D']), list(info['K']), list(info['R']), list(info['P'])
     return msg
+
+
+def camera_info_of_message(msg):
+    """The camera_info dict (as tycho_sim.camera.load_camera_info's) of a sensor_msgs/CameraInfo."""
+    return {'camera_name': '', 'width': int(msg.width), 'height': int(msg.height),
+            'distortion_model': str(msg.distortion_model), 'D': [float(v) for v in msg.D],
+            'K': [float(v) for v in msg.K], 'R': [float(v) for v in msg.R], 'P': [float(v) for v in msg.P]}
 
 
 def ground_truth_message(truth, stamp):

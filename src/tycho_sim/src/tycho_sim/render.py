@@ -1,10 +1,13 @@
-"""Renders what a camera sees of a Scene: a floor, e-pucks, tags, with optional realism effects.
+"""Renders what a camera sends of a Scene: a floor, e-pucks, tags, with optional realism effects.
 
 Each drawn part (a tag, an e-puck shell, a plate) is a texture in its own metric frame, box-filtered
-once per camera to about the camera's pixel size, then mapped into the image with its exact projection
-(an affine map, since the cameras look straight down) and bilinear interpolation: anti-aliased, with the
-true perspective. Effects, all seeded: defocus (Gaussian), motion blur (speed × exposure, along the
-motion), sensor noise, uneven light, a tiled floor. To keep a frame cheap the noisy backgrounds are
+once per camera to about the camera's pixel size, then mapped into a pinhole picture with its exact
+projection (an affine map, since the cameras look straight down) and bilinear interpolation:
+anti-aliased, with the true perspective. A raw camera's picture is then bent by its lens (each raw
+pixel takes the pinhole picture where the lens shows it, tycho_sim.lens) and recorded through its
+Bayer mosaic (one channel per pixel, RGGB); a rectified camera's is the pinhole picture of P, in bgr8.
+Effects, all seeded: defocus (Gaussian), motion blur (speed × exposure, along the motion), sensor
+noise (per sensor pixel), uneven light, a tiled floor. To keep a frame cheap the noisy backgrounds are
 computed once (a small bank of noise images), and only the bodies are drawn per frame.
 """
 import collections
@@ -14,6 +17,7 @@ import cv2
 import numpy as np
 
 from tycho_common import aruco
+from tycho_sim.lens import bayer_channels
 from tycho_sim.world import EPUCK_RADIUS, MARKER_SIZE, TAG_HEIGHT, TAG_SIZE, BOARD_SIZE, \
     dictionary_sheet_size, rotation
 
@@ -38,6 +42,7 @@ BOARD_BGR = (0.45, 0.62, 0.72)
 FLOOR_GREY = 0.45
 NOISE_BANK = 4
 SUPERSAMPLE = 3                            # bodies are drawn at 3 × 3 samples per pixel, then averaged
+CAMERA_OUTPUTS = ('raw', 'rectified')      # what a camera sends: its driver's Bayer images, or image_proc's
 
 
 def _premultiplied(bgr, alpha):
@@ -122,32 +127,55 @@ def composite_over(target, texture, matrix):
 
 
 class CameraRenderer(object):
-    """Draws Scenes as seen by one Camera."""
+    """Draws Scenes as one Camera sends them: `output` 'raw' (a driver's bayer_rggb8 image, with the
+    lens's distortion) or 'rectified' (bgr8 in the rectified pinhole P, as image_proc makes it)."""
 
-    def __init__(self, camera, realism, seed, dictionary_name=aruco.DEFAULT_DICTIONARY):
+    def __init__(self, camera, realism, seed, dictionary_name=aruco.DEFAULT_DICTIONARY, output='raw'):
+        if output not in CAMERA_OUTPUTS:
+            raise ValueError('unknown camera output %r (one of %s)' % (output, ', '.join(CAMERA_OUTPUTS)))
         self.camera = camera
         self.realism = realism
         self.seed = seed
+        self.raw = output == 'raw'
+        self.encoding = 'bayer_rggb8' if self.raw else 'bgr8'
         self.rng = np.random.default_rng(seed)        # the fixed parts: noise bank, lamps, floor speckle
         self.dictionary = aruco.get_dictionary(dictionary_name)
-        self.affine = camera.world_to_pixel_affine(TAG_HEIGHT)
+        # The pinhole picture the bodies are drawn in: the lens's ideal one (K) or the rectified one (P).
+        pinhole = camera.lens.K if self.raw else [[camera.focal, 0, camera.cx], [0, camera.focal, camera.cy], [0, 0, 1]]
+        self.affine = camera.plane_affine(TAG_HEIGHT, pinhole)
+        self.floor_affine = camera.plane_affine(0.0, pinhole)
         self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)
+        # (h, w, 2) float32: the pinhole pixel each raw pixel shows.
+        self.maps = np.dstack(camera.lens.ideal_maps()) if self.raw and camera.lens.distorts else None
+        self.stretch = camera.lens.max_stretch() if self.maps is not None else 1.0
+        self.channels = bayer_channels(0, 0, camera.width, camera.height) if self.raw else None
         self._textures = {}
         self._build_backgrounds()
+
+    def _pinhole_of_pixels(self):
+        """(h, w, 2): where each pixel of the sent image lies in the pinhole picture."""
+        h, w = self.camera.height, self.camera.width
+        if self.maps is not None:
+            return self.maps.astype(np.float64)
+        yy, xx = np.mgrid[0:h, 0:w]
+        return np.stack([xx, yy], axis=-1).astype(np.float64)
 
     def _build_backgrounds(self):
         cam, fx = self.camera, self.realism
         h, w = cam.height, cam.width
+        shape = (h, w) if self.raw else (h, w, 3)
         self.gain = self._light_gain(h, w) if fx.light_falloff > 0 else np.ones((h, w), np.float32)
         albedo = self._floor_albedo() if fx.tiled_floor else np.full((h, w), FLOOR_GREY, np.float32)
-        clean = (255.0 * albedo * self.gain)[..., None].repeat(3, axis=2)
+        clean = 255.0 * albedo * self.gain
+        if not self.raw:
+            clean = clean[..., None].repeat(3, axis=2)
         if fx.noise_sigma > 0:
-            self.noise = [np.rint(self.rng.normal(0.0, fx.noise_sigma, (h, w, 3))).astype(np.int16)
+            self.noise = [np.rint(self.rng.normal(0.0, fx.noise_sigma, shape)).astype(np.int16)
                           for _ in range(NOISE_BANK)]
         else:
-            self.noise = [np.zeros((h, w, 3), np.int16)]
+            self.noise = [np.zeros(shape, np.int16)]
         self.backgrounds = [np.clip(clean + n + 0.5, 0, 255).astype(np.uint8) for n in self.noise]
-        self.gain255 = (255.0 * self.gain)[..., None]
+        self.gain255 = 255.0 * self.gain if self.raw else (255.0 * self.gain)[..., None]
 
     def _light_gain(self, h, w):
         # On a coarse grid, then resized: vignetting plus two lamp spots.
@@ -163,9 +191,8 @@ class CameraRenderer(object):
 
     def _floor_albedo(self):
         # Tiles fixed in the world (0.5 m, 1 cm dark joints), seen on the floor plane z = 0.
-        cam = self.camera
-        yy, xx = np.mgrid[0:cam.height, 0:cam.width]
-        world = cam.unproject(np.stack([xx, yy], axis=-1).astype(np.float64), 0.0)
+        a = self.floor_affine
+        world = (self._pinhole_of_pixels() - a[:, 2]) @ np.linalg.inv(a[:, :2]).T
         tile = 0.5
         ix, iy = np.floor(world[..., 0] / tile), np.floor(world[..., 1] / tile)
         shade = np.random.default_rng(7).uniform(0.38, 0.50, (64, 64))
@@ -211,9 +238,10 @@ class CameraRenderer(object):
         return self._textures[body.layers]
 
     def render(self, scene, frame_index, extra_bodies=()):
-        """Frame `frame_index` (a bgr8 image) of `scene` at its current time, with `extra_bodies` drawn
-        over it (misreads on purpose, tycho_sim.misreads). Its noise is drawn from (seed, frame_index):
-        the same frame whichever frames were rendered before (a camera renders only when watched)."""
+        """Frame `frame_index` of `scene` at its current time (an image in `self.encoding`: h × w for
+        bayer_rggb8, h × w × 3 for bgr8), with `extra_bodies` drawn over it (misreads on purpose,
+        tycho_sim.misreads). Its noise is drawn from (seed, frame_index): the same frame whichever frames
+        were rendered before (a camera renders only when watched)."""
         rng = np.random.default_rng((self.seed, frame_index))
         noise_index = int(rng.integers(len(self.noise)))
         frame = self.backgrounds[noise_index].copy()
@@ -222,34 +250,54 @@ class CameraRenderer(object):
         return frame
 
     def _draw_body(self, frame, noise, body, rng):
-        cam, fx = self.camera, self.realism
+        fx, cam = self.realism, self.camera
         a2, at = self.affine[:, :2], self.affine[:, 2]
-        cu, cv = a2 @ (body.x, body.y) + at
+        centre = a2 @ (body.x, body.y) + at
         blur = a2 @ (body.vx, body.vy) * fx.exposure
         reach = body.radius / self.pixel_size + math.hypot(*blur) / 2 + 3 * fx.defocus_sigma + 2
-        x0, y0 = max(0, int(math.floor(cu - reach))), max(0, int(math.floor(cv - reach)))
-        x1, y1 = min(cam.width, int(math.ceil(cu + reach)) + 1), min(cam.height, int(math.ceil(cv + reach)) + 1)
+        if self.maps is not None:
+            # Centre, blur and reach in the raw image.
+            ends = cam.lens.raw_from_ideal(np.array([centre, centre - blur / 2, centre + blur / 2]))
+            centre, blur, reach = ends[0], ends[2] - ends[1], reach * self.stretch + 1
+        x0, y0 = max(0, int(math.floor(centre[0] - reach))), max(0, int(math.floor(centre[1] - reach)))
+        x1 = min(cam.width, int(math.ceil(centre[0] + reach)) + 1)
+        y1 = min(cam.height, int(math.ceil(centre[1] + reach)) + 1)
         if x1 <= x0 or y1 <= y0:
             return
+        h, w = y1 - y0, x1 - x0
         texture, origin, texel = self._texture(body)
-        # Supersampled patch ← texel: texel → body frame (metres, y up) → world → patch, where the
-        # patch coordinate of image pixel u is s · (u − x0 + 0.5) − 0.5.
+        # texel → body frame (metres, y up) → world → pinhole pixel.
         local = np.array([[texel, 0.0, -origin[0] * texel], [0.0, -texel, origin[1] * texel]])
         world = rotation(body.yaw) @ local
         world[:, 2] += (body.x, body.y)
-        matrix = SUPERSAMPLE * (a2 @ world)
-        matrix[:, 2] += SUPERSAMPLE * (at - (x0, y0) + 0.5) - 0.5
-        acc = cv2.warpAffine(texture, matrix, ((x1 - x0) * SUPERSAMPLE, (y1 - y0) * SUPERSAMPLE),
-                             flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        acc = cv2.resize(acc, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+        texel_to_pinhole = np.vstack([np.hstack([a2 @ world[:, :2], (a2 @ world[:, 2] + at)[:, None]]), [0, 0, 1]])
+        size = (w * SUPERSAMPLE, h * SUPERSAMPLE)
+        if self.maps is None:
+            # Supersampled patch ← texel, where the patch coordinate of pixel u is s · (u − x0 + 0.5) − 0.5.
+            to_patch = np.array([[SUPERSAMPLE, 0.0, SUPERSAMPLE * (0.5 - x0) - 0.5],
+                                 [0.0, SUPERSAMPLE, SUPERSAMPLE * (0.5 - y0) - 0.5]])
+            acc = cv2.warpAffine(texture, to_patch @ texel_to_pinhole, size, flags=cv2.INTER_LINEAR,
+                                 borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        else:
+            # Through the lens: each supersample of the raw box takes the texture where the lens shows it
+            # (the lens's map interpolated between raw pixel centres, then pinhole → texel).
+            pinhole = cv2.resize(self.maps[y0:y1, x0:x1], size, interpolation=cv2.INTER_LINEAR)
+            to_texel = cv2.invertAffineTransform(texel_to_pinhole[:2])
+            texel_xy = cv2.transform(pinhole, to_texel)
+            acc = cv2.remap(texture, texel_xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                            borderValue=0)
+        acc = cv2.resize(acc, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
         if math.hypot(*blur) > 0.3:
             acc = cv2.filter2D(acc, -1, motion_kernel(*blur), borderType=cv2.BORDER_CONSTANT)
         box = (slice(y0, y1), slice(x0, x1))
+        if self.raw:
+            alpha = acc[..., 3]
+            colour = np.take_along_axis(acc[..., :3], self.channels[box][..., None], axis=2)[..., 0]
+        else:
+            alpha, colour = acc[..., 3:], acc[..., :3]
         # Where the body covers the frame (alpha), its picture replaces the background, with its own
         # sensor noise: a patch of the noise bank at a random place, so no two views share it.
-        h, w = y1 - y0, x1 - x0
         ny, nx = int(rng.integers(noise.shape[0] - h + 1)), int(rng.integers(noise.shape[1] - w + 1))
         under = frame[box].astype(np.float32)
-        out = under * (1.0 - acc[..., 3:]) + acc[..., :3] * self.gain255[box] \
-            + acc[..., 3:] * noise[ny:ny + h, nx:nx + w]
+        out = under * (1.0 - alpha) + colour * self.gain255[box] + alpha * noise[ny:ny + h, nx:nx + w]
         frame[box] = np.clip(out + 0.5, 0, 255).astype(np.uint8)

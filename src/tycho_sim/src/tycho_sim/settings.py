@@ -1,7 +1,7 @@
 """The simulator node's parameters, declared once, and the Arena they describe."""
 from tycho_common.params import Param, non_negative, one_of, positive
 from tycho_sim.arena import DEFAULT_LAYOUT, Arena
-from tycho_sim.render import PRESETS
+from tycho_sim.render import CAMERA_OUTPUTS, PRESETS
 from tycho_sim.world import DEFAULT_BOARD_POSE, SCENARIOS
 
 
@@ -46,6 +46,9 @@ SIM_PARAMS = (
     Param('rate', 15.0, float, 'frames per second of simulated time', positive),
     Param('real_time_factor', 1.0, float, 'simulated seconds per wall-clock second (< 1: slower than '
           'real time; stamps follow /clock only with use_sim_time)', positive),
+    Param('camera_output', 'raw', str, 'raw: each camera sends its driver\'s bayer_rggb8 camera/image_raw, '
+          'distorted by its lens (image_proc rectifies it); rectified: bgr8 camera/image_rect_color drawn '
+          'directly, as image_proc would make it (cheaper)', one_of(*CAMERA_OUTPUTS)),
     Param('realism', 'default', str, 'image effects preset: ' + ' | '.join(PRESETS), one_of(*PRESETS)),
     Param('defocus_sigma', -1.0, float, 'override of the preset: Gaussian defocus, px (< 0: preset)'),
     Param('exposure', -1.0, float, 'override of the preset: exposure time for motion blur, s (< 0: preset)'),
@@ -58,6 +61,10 @@ SIM_PARAMS = (
     Param('arena_origin', list(DEFAULT_BOARD_POSE), list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
     Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+    Param('camera_info_dir', '', str, 'where the cameras keep their calibrations, as camera drivers do: each '
+          'publishes DIR/camera_<i>_calibration.yaml (uncalibrated while there is none) and stores there what '
+          'camera/set_camera_info gives it (camera_calibration\'s COMMIT); empty: each publishes its lens as '
+          'it is and refuses set_camera_info'),
     Param('wrong_id_rate', 0.0, float, 'probability per camera and frame that one robot that camera sees '
           'wears another ID\'s tag in that image (misreads on purpose)', probability),
     Param('far_jump_rate', 0.0, float, 'probability per camera and frame that a robot\'s tag is drawn once more '
@@ -82,4 +89,4 @@ def arena_from(values):
     return Arena(scenario=values['scenario'], robot_ids=ids, seed=values['seed'],
                  realism=realism_from(values), layout_path=values['layout'],
                  resolution=tuple(values['resolution']) or None,
-                 arena_origin=tuple(values['arena_origin']))
+                 arena_origin=tuple(values['arena_origin']), camera_output=values['camera_output'])

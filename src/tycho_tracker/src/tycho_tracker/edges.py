@@ -15,6 +15,8 @@ PROFILE_STEP = 0.25      # px between samples across an edge
 REACH_OF_SIDE = 0.09     # half-length of a profile, as a fraction of the marker side: it stays inside
                          # the black border (1/6 of a 4×4 marker) and the tag's white margin (1/8)
 MIN_REACH = 1.0          # px
+PASSES = 2               # a blurred edge's transition is wider than a profile: the second pass, centred
+                         # on the first pass's edges, sees it whole (raw chain: corner p95 0.49 → 0.39 px)
 
 
 def _edge_lines(grey, corners, length):
@@ -67,12 +69,13 @@ def _edge_lines(grey, corners, length):
 def read_boxes(corners):
     """(n, 4) int boxes (x0, y0, x1, y1, x1 and y1 excluded) holding every pixel corners_from_edges
     reads for the markers at `corners` (n, 4, 2): each marker's extent grown by the longest profile
-    reach (that of the largest marker) and a pixel for the interpolation."""
+    reach (that of the largest marker) once per pass and once more, and a pixel for the interpolation."""
     corners = np.asarray(corners, np.float64).reshape(-1, 4, 2)
     if len(corners) == 0:
         return np.zeros((0, 4), np.int64)
     edge = np.roll(corners, -1, axis=1) - corners
-    pad = max(MIN_REACH, REACH_OF_SIDE * float(np.hypot(edge[..., 0], edge[..., 1]).max())) + 2
+    # Each pass may move a corner by a reach and then read a reach further.
+    pad = (PASSES + 1) * max(MIN_REACH, REACH_OF_SIDE * float(np.hypot(edge[..., 0], edge[..., 1]).max())) + 2
     low, high = np.floor(corners.min(axis=1) - pad), np.ceil(corners.max(axis=1) + pad) + 1
     return np.concatenate([low, high], axis=1).astype(np.int64)
 
@@ -80,13 +83,19 @@ def read_boxes(corners):
 def corners_from_edges(grey, corners):
     """Refined corners (n, 4, 2) float64 of markers detected at `corners` (n, 4, 2) in the grey image.
 
-    Corner k is the intersection of the lines fitted to edges k − 1 → k and k → k + 1. A corner whose
-    edges gave no clear transition, or that would move further than a profile reaches, keeps its input
-    position.
+    Corner k is the intersection of the lines fitted to edges k − 1 → k and k → k + 1, refined in
+    PASSES passes. A corner whose edges gave no clear transition, or that would move further than a
+    profile reaches, keeps its position of the pass before.
     """
-    initial = np.asarray(corners, np.float64).reshape(-1, 4, 2)
-    if len(initial) == 0:
-        return initial
+    refined = np.asarray(corners, np.float64).reshape(-1, 4, 2)
+    for _ in range(PASSES):
+        if len(refined) == 0:
+            break
+        refined = _refined_once(grey, refined)
+    return refined
+
+
+def _refined_once(grey, initial):
     edge = np.roll(initial, -1, axis=1) - initial
     length = np.maximum(np.hypot(edge[..., 0], edge[..., 1]), 1e-9)
     limit = np.maximum(MIN_REACH, REACH_OF_SIDE * length.mean(axis=1))[:, None]

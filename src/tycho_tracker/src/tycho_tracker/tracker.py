@@ -23,7 +23,7 @@ def share(value):
 
 TRACKER_PARAMS = (
     Param('crop', False, bool, 'true: track only the region of interest: image_cropped (the cropper\'s output), '
-          'or camera/image_rect_color masked here with ~crop_file; false: all of camera/image_rect_color'),
+          'or camera/image_rect masked here with ~crop_file; false: all of camera/image_rect'),
     Param('crop_file', '', str, 'with ~crop: the cropper\'s polygon file (point_<k>: [x, y]) to mask the images '
           'with in this process; empty: read image_cropped'),
     Param('dictionary', aruco.DEFAULT_DICTIONARY, str, 'OpenCV predefined ArUco dictionary', _dictionary),
@@ -50,7 +50,7 @@ DETECTOR_PARAMETERS_DOC = ('any field of OpenCV\'s aruco DetectorParameters, as 
 
 def input_topic(crop, crop_file=''):
     """The image topic: the cropper's output when cropping is left to the cropper node."""
-    return 'image_cropped' if crop and not crop_file else 'camera/image_rect_color'
+    return 'image_cropped' if crop and not crop_file else 'camera/image_rect'
 
 
 def detector_overrides(has_param, get_param):

@@ -1,0 +1,62 @@
+"""A simulated run recorded to a video file (multi_camera.launch video_dir:=…) and tracked again from
+that file through image_publisher and image_proc (camera:=video): the same detections, frame by frame."""
+import os
+
+import numpy as np
+import pytest
+import rospkg
+
+from ros_helpers import wait_for
+from tycho_common.positions import frame_of_message
+from tycho_common.probe import TopicRecorder
+from tycho_common.processes import stop_group
+
+pytestmark = pytest.mark.integration
+CORNERS = '/camera_2/tracker/marker_corners'
+FRAMES = 90
+# Live, the tracker reads image_proc's grey image of the Bayer frame; from the video, image_proc's grey
+# image of the debayered colour frame: the two differ by rounding.
+CORNER_TOLERANCE = 0.05   # px
+
+
+def detections(recorded):
+    """[(ids tuple, corners (n, 4, 2))] of each tracker frame, markers sorted by ID."""
+    out = []
+    for msg in recorded:
+        frame = frame_of_message(msg)[0]
+        order = np.argsort(frame.ids, kind='stable')
+        out.append((tuple(frame.ids[order].tolist()), frame.corners[order]))
+    return out
+
+
+def same(a, b):
+    return a[0] == b[0] and (not a[0] or np.abs(a[1] - b[1]).max() <= CORNER_TOLERANCE)
+
+
+def test_a_video_of_a_simulated_run_tracks_as_the_run(ros, launch, calibration_dir, tmp_path):
+    from tycho_msgs.msg import MarkerCorners
+    video_dir = str(tmp_path)
+    common = dict(fusion='none', search='full', calibration_dir=calibration_dir, robot_count=12, seed=4)
+    recorder = TopicRecorder(ros, {CORNERS: MarkerCorners})
+    live = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', video_dir=video_dir,
+                        use_sim_time='true', real_time_factor=0.5, **common)
+    recorder.wait_until(lambda m: len(m[CORNERS]) >= FRAMES, 240, '%d frames tracked live' % FRAMES)
+    stop_group(live)
+    live_frames = detections(recorder.stop())
+    video = os.path.join(video_dir, 'camera_2.mkv')
+    wait_for(lambda: os.path.exists(video), 30, 'the video file')
+    assert sum(len(ids) for ids, _ in live_frames) > 5 * len(live_frames)
+
+    recorder = TopicRecorder(ros, {CORNERS: MarkerCorners})
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='video', videos=',,' + video,
+                 camera_info_dir=os.path.join(rospkg.RosPack().get_path('tycho_sim'), 'config'), **common)
+    # image_publisher plays the file in a loop: twice the live run's frames cover it once at least.
+    recorder.wait_until(lambda m: len(m[CORNERS]) >= 2 * len(live_frames), 240, 'the video tracked')
+    video_frames = detections(recorder.stop())
+    matched = [any(same(v, f) for f in live_frames) for v in video_frames]
+    print('%d live frames, %d video frames tracked, %d of them the same as a live frame'
+          % (len(live_frames), len(video_frames), sum(matched)))
+    assert sum(matched) >= 0.97 * len(video_frames)
+    # Every live frame that the video holds comes back (the video starts where the writer subscribed).
+    found = [any(same(f, v) for v in video_frames) for f in live_frames]
+    assert sum(found) >= 0.9 * len(live_frames)

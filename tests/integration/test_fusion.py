@@ -11,15 +11,18 @@ from tycho_sim.evaluation import TRANSITION, TruthTrack, fused_errors, rmse, spe
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
-# Real time on simulated time: the arena paces /clock at real_time_factor 1, the whole pipeline keeps
-# 3 × 15 fps on a 2-core machine (tests/benchmarks/pipeline_realtime.py); waits are in simulated time.
-REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
+# On simulated time, waits too. Images drawn rectified: real time (the arena paces /clock at
+# real_time_factor 1; that pipeline keeps 3 × 15 fps on a 2-core machine with room to spare). Through
+# image_proc the same machine is nearly full at real time (tests/benchmarks/pipeline_realtime.py):
+# half speed, so that a slower machine passes too.
+SIM_TIME = {'rectified': {'use_sim_time': 'true', 'real_time_factor': 1.0},
+            'raw': {'use_sim_time': 'true', 'real_time_factor': 0.5}}
 # Per camera output of the simulator: on images drawn rectified the measurements are as good as the
 # fusion can use (its own accuracy); through the Bayer mosaic, the lens and image_proc (the real chain)
 # each camera's corners scatter ~8 times more (0.10 px instead of 0.012, median).
 # FAR: no output of a robot a camera sees is farther than this from it (m); RMSE, P95 (m), YAW (deg).
 BOUNDS = {'rectified': dict(FAR=3e-3, RMSE=0.3e-3, P95=0.45e-3, YAW=0.3),
-          'raw': dict(FAR=5e-3, RMSE=0.7e-3, P95=1.2e-3, YAW=0.5)}
+          'raw': dict(FAR=4e-3, RMSE=0.7e-3, P95=1.0e-3, YAW=0.5)}
 
 
 def record_run(ros, launch, calibration_dir, until, **args):
@@ -40,7 +43,7 @@ def record_run(ros, launch, calibration_dir, until, **args):
                         'fused output for every robot')
     end = clock.now() + 15.0 if until is None else until
     try:
-        clock.wait_until(end, timeout=(end - clock.now()) / REAL_TIME['real_time_factor'] * 4 + 30)
+        clock.wait_until(end, timeout=(end - clock.now()) / float(args['real_time_factor']) * 4 + 30)
     finally:
         clock.stop()
     recorded = recorder.stop()
@@ -66,7 +69,7 @@ def test_builtin_fusion_tracks_every_robot_through_stops_and_starts(ros, launch,
     bounds = BOUNDS[camera_output]
     calibration = request.getfixturevalue('calibration_dir' if camera_output == 'raw' else 'rectified_calibration_dir')
     recorded, tracks = record_run(ros, launch, calibration, None, seed=21, camera_output=camera_output,
-                                  **REAL_TIME)
+                                  **SIM_TIME[camera_output])
     assert all(not fused(recorded, j) for j in range(ROBOTS, 50)), 'a tag that is in no robot was reported'
     positions, yaws, steps = [], [], {'stop': [], 'start': []}
     for j in range(ROBOTS):
@@ -100,7 +103,7 @@ def test_losing_camera_2(ros, launch, calibration_dir):
     bounds = BOUNDS['raw']
     # Simulated seconds: camera 2 off for 10 s, back, then off for 30 s.
     recorded, tracks = record_run(ros, launch, calibration_dir, 74.0, seed=22,
-                                  camera_outages='[[2,20,30],[2,40,70]]', **REAL_TIME)
+                                  camera_outages='[[2,20,30],[2,40,70]]', **SIM_TIME['raw'])
     info = sorted(m.header.stamp.to_sec() for m in recorded['/camera_2/camera/camera_info'])
     gaps = [(a, b) for a, b in zip(info, info[1:]) if b - a > 1.0]
     assert len(gaps) == 2, gaps
@@ -111,11 +114,11 @@ def test_losing_camera_2(ros, launch, calibration_dir):
     for j in range(ROBOTS):
         messages = fused(recorded, j)
         stamps = {round(m.header.stamp.to_sec(), 6) for m in messages}
-        # An output at nearly every frame in which camera 0 or 1 saw the robot (the fusion publishes once
-        # per tick: frames that arrive within one tick, when the machine is busy, give one output).
+        # An output at (nearly) every frame in which camera 0 or 1 saw the robot. (The fusion publishes
+        # once per tick: frames that arrive within one tick, on a machine too busy, give one output.)
         frames = [t for t, ids in seen.items() if j in ids and (off1 < t < on1 or off2 < t < on2)]
         missing = [t for t in frames if t not in stamps]
-        assert len(missing) <= 0.05 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (
+        assert len(missing) <= 0.01 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (
             j, len(missing), len(frames))
         for m in messages:
             values = [m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.orientation.z,
@@ -139,7 +142,8 @@ def test_losing_camera_2(ros, launch, calibration_dir):
         back = [e[1] for e in errors if on1 + 1.0 < e[0] < off2]
         assert back, j
         returned += back
-        print('tag %2d: max error %.1f mm seen by camera 0 or 1 while camera 2 was out; %d outputs held'
-              % (j, max([e[1] for e in live], default=0) * 1e3, len(held)))
+        print('tag %2d: max error %.1f mm seen by camera 0 or 1 while camera 2 was out; %d outputs held; '
+              'no output at %d of %d frames' % (j, max([e[1] for e in live], default=0) * 1e3, len(held),
+                                                len(missing), len(frames)))
     print('%d held outputs in all; position RMSE from 1 s after the return: %.2f mm' % (stale, rmse(returned) * 1e3))
     assert rmse(returned) <= bounds['RMSE']

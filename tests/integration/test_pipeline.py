@@ -45,13 +45,15 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         topics['/%s/tracker/marker_corners' % cam] = MarkerCorners
         topics.update({'/%s/epuck_%d/odom' % (cam, j): Odometry for j in range(50)})
     recorder = TopicRecorder(ros, topics)
+    # On simulated time at half speed: every camera's frames are tracked also on a slower machine.
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', realism=realism, fusion='none',
-                 calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11)
+                 calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, robot_count=ROBOTS, seed=11,
+                 use_sim_time='true', real_time_factor=0.5)
     recorder.wait_until(lambda m: all(m['/%s/tracker/marker_corners' % c] for c in CAMERAS), 90,
                         'the three trackers')
     recorder.wait_connected(30)
     recorder.clear()
-    # 20 s of frames from every camera (slower on a slower machine: the simulator then renders slower).
+    # 20 s of frames from every camera.
     recorder.wait_until(lambda m: all(len(m['/%s/tracker/marker_corners' % c]) >= 300 for c in CAMERAS), 180,
                         '300 frames from every tracker')
     recorded = recorder.stop()

@@ -42,7 +42,7 @@ def test_a_video_of_a_simulated_run_tracks_as_the_run(ros, launch, calibration_d
                         use_sim_time='true', real_time_factor=0.5, **common)
     recorder.wait_until(lambda m: len(m[CORNERS]) >= FRAMES, 240, '%d frames tracked live' % FRAMES)
     stop_group(live)
-    live_frames = detections(recorder.stop())
+    live_frames = detections(recorder.stop()[CORNERS])
     video = os.path.join(video_dir, 'camera_2.mkv')
     wait_for(lambda: os.path.exists(video), 30, 'the video file')
     assert sum(len(ids) for ids, _ in live_frames) > 5 * len(live_frames)
@@ -52,7 +52,7 @@ def test_a_video_of_a_simulated_run_tracks_as_the_run(ros, launch, calibration_d
                  camera_info_dir=os.path.join(rospkg.RosPack().get_path('tycho_sim'), 'config'), **common)
     # image_publisher plays the file in a loop: twice the live run's frames cover it once at least.
     recorder.wait_until(lambda m: len(m[CORNERS]) >= 2 * len(live_frames), 240, 'the video tracked')
-    video_frames = detections(recorder.stop())
+    video_frames = detections(recorder.stop()[CORNERS])
     matched = [any(same(v, f) for f in live_frames) for v in video_frames]
     print('%d live frames, %d video frames tracked, %d of them the same as a live frame'
           % (len(live_frames), len(video_frames), sum(matched)))

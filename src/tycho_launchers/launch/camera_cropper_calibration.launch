@@ -1,12 +1,14 @@
 <launch>
   <!-- One camera during the cropper calibration, included by cropper_calibration.launch inside
-       namespace camera_<index>: [real camera driver] → the calibrator's window. -->
+       namespace camera_<index>: the camera (camera_source.launch: driver and image_proc) → the
+       calibrator's window, which shows the rectified image. -->
   <arg name="index" doc="camera index: 0, 1 or 2"/>
   <arg name="camera" doc="vimba | sim"/>
   <arg name="ratio" doc="display scale of the image"/>
   <arg name="crop_dir" doc="where camera_INDEX_cropper.yaml is written"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (through image_proc) | rectified"/>
 
-  <include if="$(eval camera == 'vimba')" file="$(find tycho_launchers)/launch/mono_camera_$(arg index).launch"/>
+  <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <node pkg="tycho_cropper" type="calibrator" name="calibrator" output="screen" clear_params="true">
     <param name="ratio" value="$(arg ratio)"/>
     <param name="index" value="$(arg index)"/>

@@ -15,6 +15,7 @@
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
   <arg name="arena_origin" default="" doc="sim: pose of the calibration board (keep the value used at calibration)"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
+  <arg name="camera_output" default="raw" doc="sim: raw (Bayer images through image_proc, as the real cameras) | rectified (drawn rectified, no image_proc)"/>
 
   <node pkg="tycho_cropper" type="supervisor" name="supervisor" output="screen" required="true">
     <param name="timeout" value="$(arg timeout)"/>
@@ -25,6 +26,7 @@
     <arg name="realism" value="$(arg realism)"/>
     <arg name="arena_origin" value="$(arg arena_origin)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="camera_output" value="$(arg camera_output)"/>
   </include>
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_cropper_calibration.launch" pass_all_args="true">
     <arg name="index" value="0"/>

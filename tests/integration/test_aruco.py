@@ -20,16 +20,19 @@ BAGS, SECONDS = 2, 10.0
 MEDIAN_BGR = (14, 127, 255)        # matplotlib's C1, the box plots' median lines
 
 
-def test_rates_from_recorded_bags_match_what_each_camera_saw(ros, launch, calibration_dir, tmp_path):
+def test_rates_from_recorded_bags_match_what_each_camera_saw(ros, launch, rectified_calibration_dir, tmp_path):
     from nav_msgs.msg import Odometry
     from std_msgs.msg import UInt32MultiArray
     bags, output = tmp_path / 'bags', tmp_path / 'analysis'
     bags.mkdir()
     truth = TopicRecorder(ros, {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(50)})
     frames = TopicRecorder(ros, {'/camera_%d/tracker/positions_stamped' % i: UInt32MultiArray for i in range(3)})
+    # The analysis' rates are checked against what the simulator's truth says each camera had in view: on
+    # clean images drawn rectified the trackers find every tag in view (through the Bayer mosaic and
+    # image_proc they miss ~2 % of camera 0's and 1's, more of camera 2's; test_pipeline.py measures that).
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', scenario='dictionary', fusion='none',
-                 realism='clean', calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, use_sim_time='true',
-                 real_time_factor=0.5)
+                 realism='clean', camera_output='rectified', calibration_dir=rectified_calibration_dir,
+                 arena_origin=ORIGIN_ARG, use_sim_time='true', real_time_factor=0.5)
     frames.wait_for_all(120)
     frames.stop()
     for k in range(BAGS):

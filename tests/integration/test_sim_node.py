@@ -101,3 +101,28 @@ def test_a_camera_is_calibrated_through_set_camera_info_as_a_driver_is(ros, laun
 
 def recorded_last(recorder, topic):
     return recorder.get(topic)[-1]
+
+
+def test_the_tracker_fed_by_image_proc_processes_every_frame(ros, launch, calibration_dir):
+    """Raw frames → image_proc (C++) → tracker: each frame a camera sent comes out of its tracker, in
+    order (on simulated time at a third of real time: nothing is dropped for want of CPU)."""
+    from sensor_msgs.msg import CameraInfo
+    from tycho_msgs.msg import MarkerCorners
+    topics = {'/camera_%d/camera/camera_info' % i: CameraInfo for i in range(3)}
+    topics.update({'/camera_%d/tracker/marker_corners' % i: MarkerCorners for i in range(3)})
+    recorder = TopicRecorder(ros, topics)
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=10,
+                 calibration_dir=calibration_dir, use_sim_time='true', real_time_factor=0.3)
+    recorder.wait_until(lambda m: all(m['/camera_%d/tracker/marker_corners' % i] for i in range(3)), 90,
+                        'every tracker')
+    recorder.wait_until(lambda m: all(len(m['/camera_%d/tracker/marker_corners' % i]) >= 120 for i in range(3)),
+                        240, '120 frames from every tracker')
+    recorded = recorder.stop()
+    for i in range(3):
+        tracked = [m.header.stamp for m in recorded['/camera_%d/tracker/marker_corners' % i]]
+        sent = [m.header.stamp for m in recorded['/camera_%d/camera/camera_info' % i]
+                if tracked[0] <= m.header.stamp <= tracked[-1]]
+        assert tracked == sorted(tracked) and len(set(tracked)) == len(tracked)
+        missing = sorted(set(sent) - set(tracked))
+        print('camera_%d: %d frames sent, %d tracked, %d missing' % (i, len(sent), len(tracked), len(missing)))
+        assert not missing, 'camera_%d: frames sent but not tracked: %s' % (i, [s.to_sec() for s in missing[:5]])

@@ -25,7 +25,9 @@
   </group>
   <!-- (mono_camera.launch runs image_proc itself, for the Vimba cameras.) -->
   <include if="$(eval camera == 'video' or (camera == 'sim' and camera_output == 'raw'))" ns="camera"
-           file="$(find tycho_launchers)/launch/image_proc.launch"/>
+           file="$(find tycho_launchers)/launch/image_proc.launch">
+    <arg name="respawn" value="$(eval camera == 'video')"/>
+  </include>
   <node if="$(eval video_dir != '')" pkg="tycho_recorder" type="video_writer" name="video_writer" output="screen">
     <param name="output" value="$(arg video_dir)/camera_$(arg index).mkv"/>
     <param name="fps" value="$(arg video_fps)"/>

@@ -64,6 +64,9 @@
     <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
   </include>
 
+  <!-- A video is played on the wall clock (image_publisher stamps each frame as it sends it). -->
+  <param if="$(eval camera == 'video')" name="/use_sim_time" value="false"/>
+
   <include if="$(eval fusion == 'robot_localization')" file="$(find tycho_launchers)/launch/ukf_chain.launch">
     <arg name="tag" value="$(arg first_tag)"/>
     <arg name="last_tag" value="$(arg last_tag)"/>

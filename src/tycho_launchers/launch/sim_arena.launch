@@ -4,7 +4,8 @@
        /camera_<i>/camera/camera_info (camera_source.launch runs image_proc on them), or with
        camera_output rectified, image_proc's /camera_<i>/camera/image_rect_color drawn directly;
        ground truth on /sim/epuck_<j>/ground_truth. -->
-  <arg name="scenario" default="robots" doc="robots | static | calibration_board | dictionary"/>
+  <arg name="scenario" default="robots" doc="robots | static | calibration_board | dictionary | checkerboard (camera_calibration's board carried through the views)"/>
+  <arg name="checkerboard_camera" default="" doc="scenario checkerboard: the camera whose view the board tours (camera_0 …); empty: each in turn"/>
   <arg name="robot_count" default="20" doc="number of e-pucks (robots, static)"/>
   <arg name="robot_ids" default="[]" doc="tag IDs of the e-pucks, e.g. [3, 5, 8]; [] means 0 … robot_count − 1"/>
   <arg name="seed" default="0" doc="seed of placement, motion and noise"/>
@@ -34,5 +35,6 @@
     <param name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
     <param name="far_jump_rate" value="$(arg far_jump_rate)"/>
     <param name="camera_info_dir" value="$(arg camera_info_dir)"/>
+    <param name="checkerboard_camera" value="$(arg checkerboard_camera)"/>
   </node>
 </launch>

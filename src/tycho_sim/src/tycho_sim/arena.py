@@ -8,6 +8,7 @@ import yaml
 
 from tycho_common.paths import package_dir
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
+from tycho_sim.checkerboard import CheckerboardRenderer, CheckerboardTour
 from tycho_sim.lens import Rectifier
 from tycho_sim.render import PRESETS, CameraRenderer
 from tycho_sim.world import TAG_HEIGHT, build_scene
@@ -50,17 +51,24 @@ def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
 class Arena(object):
     """Scene + cameras + renderers. `step()` advances by `dt`, `render()` films all cameras.
     camera_output: 'raw' (what a camera driver sends: tycho_sim.lens) or 'rectified' (what image_proc
-    makes of it, drawn directly: cheaper, for unit-level runs)."""
+    makes of it, drawn directly: cheaper, for unit-level runs). checkerboard_camera: with scenario
+    checkerboard, the camera whose view the board tours ('' : every camera's in turn)."""
 
     def __init__(self, scenario='robots', robot_ids=tuple(range(20)), seed=0, realism='default',
-                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw'):
+                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw',
+                 checkerboard_camera=''):
         if isinstance(realism, str):
             if realism not in PRESETS:
                 raise ValueError('unknown realism preset %r (one of %s)' % (realism, ', '.join(PRESETS)))
             realism = PRESETS[realism]
         self.area_size, self.cameras = load_layout(layout_path, resolution)
-        self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
-        self.renderers = [CameraRenderer(cam, realism, seed * 1000 + i, output=camera_output)
+        if scenario == 'checkerboard':
+            self.scene = CheckerboardTour(self.cameras, seed, checkerboard_camera)
+            renderer = CheckerboardRenderer
+        else:
+            self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
+            renderer = CameraRenderer
+        self.renderers = [renderer(cam, realism, seed * 1000 + i, output=camera_output)
                           for i, cam in enumerate(self.cameras)]
         self.frame = 0
         self._rectifiers = None

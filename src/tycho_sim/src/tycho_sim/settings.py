@@ -61,6 +61,8 @@ SIM_PARAMS = (
     Param('arena_origin', list(DEFAULT_BOARD_POSE), list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
     Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+    Param('checkerboard_camera', '', str, 'scenario checkerboard: the camera whose view the board tours '
+          '(e.g. camera_0); empty: every camera\'s in turn'),
     Param('camera_info_dir', '', str, 'where the cameras keep their calibrations, as camera drivers do: each '
           'publishes DIR/camera_<i>_calibration.yaml (uncalibrated while there is none) and stores there what '
           'camera/set_camera_info gives it (camera_calibration\'s COMMIT); empty: each publishes its lens as '
@@ -89,4 +91,5 @@ def arena_from(values):
     return Arena(scenario=values['scenario'], robot_ids=ids, seed=values['seed'],
                  realism=realism_from(values), layout_path=values['layout'],
                  resolution=tuple(values['resolution']) or None,
-                 arena_origin=tuple(values['arena_origin']), camera_output=values['camera_output'])
+                 arena_origin=tuple(values['arena_origin']), camera_output=values['camera_output'],
+                 checkerboard_camera=values['checkerboard_camera'])

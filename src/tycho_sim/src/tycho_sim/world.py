@@ -25,7 +25,7 @@ ROBOT_CLEARANCE = 0.01     # m kept between two bodies
 #: 3 cm off centre and turned by 2.9°. A board exactly aligned with camera 2's pixel grid would round
 #: all its corners alike and calibrate worse than a real one.
 DEFAULT_BOARD_POSE = (0.03, -0.02, 0.05)
-SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary')
+SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary', 'checkerboard')
 
 # Corners of a tag in its own frame, OpenCV's order: TL, TR, BR, BL of the printed marker. The
 # printed marker's top edge points to the tag's +y, its left-to-right direction is the tag's +x.
@@ -250,7 +250,8 @@ def dictionary_sheet_size():
 
 
 def build_scene(scenario, area_size, robot_ids=(), seed=0, arena_origin=(0.0, 0.0, 0.0)):
-    """The Scene of `scenario` (one of SCENARIOS)."""
+    """The Scene of `scenario` (one of SCENARIOS but checkerboard, which moves with the cameras:
+    tycho_sim.checkerboard)."""
     rng = np.random.default_rng(seed)
     if scenario in ('robots', 'static'):
         bodies = place_robots(robot_ids, area_size, rng)

@@ -24,6 +24,10 @@ CALIBRATE_ROW, COMMIT_ROW = 230, 430
 # The window needs an OpenCV with a GUI: the system's Python and OpenCV, not the workspace's
 # virtual environment (whose OpenCV is headless).
 SYSTEM_PYTHON = '/usr/bin/python3'
+SAMPLES = 40
+# The board's inner corners come no closer than ~60 px to the image's edges: a calibration is known where
+# the board went. Distortion is checked inside a border of 5 % of the image.
+BORDER = 0.05
 
 
 def panel(shot):
@@ -53,6 +57,11 @@ def button(shot, row):
     return x, y, bool(enabled)
 
 
+def samples_in(log_path):
+    with open(log_path) as stream:
+        return stream.read().count('*** Added sample')
+
+
 def wait_window(display, timeout=120.0):
     """The calibrator's window ("display") once it is mapped."""
     found = []
@@ -67,7 +76,7 @@ def wait_window(display, timeout=120.0):
     return found[0]
 
 
-def test_cameracalibrator_calibrates_camera_0_and_commits_to_the_simulated_camera(launch, tmp_path):
+def test_cameracalibrator_calibrates_camera_0_and_commits_to_the_simulated_camera(ros, launch, tmp_path):
     artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
     os.makedirs(artefacts, exist_ok=True)
     info_dir = tmp_path / 'camera_info'
@@ -75,11 +84,14 @@ def test_cameracalibrator_calibrates_camera_0_and_commits_to_the_simulated_camer
     # Camera 0 draws each checkerboard frame in about 0.3 s: 0.15 of real time (2.25 frames a second).
     launch.start('tycho_launchers', 'sim_arena.launch', scenario='checkerboard', checkerboard_camera='camera_0',
                  camera_info_dir=str(info_dir), real_time_factor=0.15)
+    # cameracalibrator.py gives up at once if the camera's set_camera_info is not there within 5 s.
+    ros.wait_for_service('/camera_0/camera/set_camera_info', 60)
     (calibrator,) = roslib.packages.find_node('camera_calibration', 'cameracalibrator.py')
     log_path = str(tmp_path / 'cameracalibrator.log')
     with VirtualDisplay() as display, open(log_path, 'w') as log:
         env = dict(launch.env, DISPLAY=display.name)
-        process = subprocess.Popen([SYSTEM_PYTHON, calibrator, '--size', '8x6', '--square', '0.108',
+        # --k-coefficients 3: this wide-angle lens needs k3, which cameracalibrator fixes at 0 by default.
+        process = subprocess.Popen([SYSTEM_PYTHON, calibrator, '--size', '8x6', '--square', '0.108', '-k', '3',
                                     'image:=/camera_0/camera/image_raw', 'camera:=/camera_0/camera'],
                                    env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         shot_path = os.path.join(artefacts, 'cameracalibrator.png')
@@ -96,8 +108,10 @@ def test_cameracalibrator_calibrates_camera_0_and_commits_to_the_simulated_camer
             window = wait_window(display)
             # Large on the screen: the image (and its buttons) scale with the window.
             display.run('xdotool', 'windowsize', '--sync', window, '1500', '1000')
-            # The window shows the tour; CALIBRATE lights up once the samples cover the view (or 40).
+            # The window shows the tour; CALIBRATE lights up once the samples cover the view (or 40), but
+            # as a careful person does, go on until SAMPLES views are in.
             wait_for(lambda: (button(shot(), CALIBRATE_ROW) or (0, 0, False))[2], 600, 'CALIBRATE enabled')
+            wait_for(lambda: samples_in(log_path) >= SAMPLES, 600, '%d samples' % SAMPLES)
             cv2.imwrite(os.path.join(artefacts, 'cameracalibrator_ready.png'), cv2.imread(shot_path))
             x, y, _ = button(cv2.imread(shot_path), CALIBRATE_ROW)
             display.run('xdotool', 'mousemove', '--sync', str(x), str(y), 'click', '1')
@@ -112,24 +126,30 @@ def test_cameracalibrator_calibrates_camera_0_and_commits_to_the_simulated_camer
             if process.poll() is None:
                 process.kill()
                 process.wait(10)
-    samples = open(log_path).read().count('*** Added sample')
+    samples = samples_in(log_path)
     print('cameracalibrator: %d samples' % samples)
     committed = load_camera_info(str(info_dir / 'camera_0_calibration.yaml'))
     truth = load_camera_info(os.path.join(CONFIG_DIR, 'camera_0_calibration.yaml'))
     K, true_K = np.reshape(committed['K'], (3, 3)), np.reshape(truth['K'], (3, 3))
     focal = np.abs(np.diag(K)[:2] / np.diag(true_K)[:2] - 1)
     centre = np.abs(K[:2, 2] - true_K[:2, 2])
-    # Distortion: rays of a grid of raw pixels through the committed lens against the truth's, in pixels.
+    # Distortion: a grid of raw pixels rectified with the committed lens, against the same pixels rectified
+    # with the true lens. Rectified images are pinhole images: any pinhole change between the two (the
+    # focal lengths and principal point above) is a homography, which the transformer calibration takes
+    # up; what is left after the best homography is the distortion left in the image.
     lens, true_lens = (Lens(c['K'], c['D'], (c['width'], c['height'])) for c in (committed, truth))
-    raw = np.stack(np.meshgrid(np.linspace(20, 1600, 40), np.linspace(20, 1200, 30)), -1).reshape(-1, 2)
-    rays = (lens.ideal_from_raw(raw) - K[:2, 2]) / np.diag(K)[:2]
-    true_rays = (true_lens.ideal_from_raw(raw) - true_K[:2, 2]) / np.diag(true_K)[:2]
-    misplaced = np.hypot(*((rays - true_rays) * np.diag(true_K)[:2]).T)
+    width, height = truth['width'], truth['height']
+    raw = np.stack(np.meshgrid(np.linspace(BORDER * width, (1 - BORDER) * width, 40),
+                               np.linspace(BORDER * height, (1 - BORDER) * height, 30)), -1).reshape(-1, 2)
+    rectified, true_rectified = lens.ideal_from_raw(raw), true_lens.ideal_from_raw(raw)
+    homography, _ = cv2.findHomography(true_rectified, rectified, 0)
+    mapped = cv2.perspectiveTransform(true_rectified.reshape(-1, 1, 2), homography).reshape(-1, 2)
+    misplaced = np.hypot(*(mapped - rectified).T)
     print('committed K %s D %s; focal lengths off by %.3f %% / %.3f %%, principal point by %.2f / %.2f px, '
-          'rectified points by %.3f px at most' % (np.round(committed['K'], 2), np.round(committed['D'], 4),
-                                                  100 * focal[0], 100 * focal[1], centre[0], centre[1],
-                                                  misplaced.max()))
-    assert samples >= 20
+          'rectified points (but for a homography) by %.3f px at most'
+          % (np.round(committed['K'], 2), np.round(committed['D'], 4), 100 * focal[0], 100 * focal[1],
+             centre[0], centre[1], misplaced.max()))
+    assert samples >= SAMPLES
     assert focal.max() <= 0.005 and centre.max() <= 2.0
     assert misplaced.max() <= 0.3
     assert committed['width'] == 1620 and committed['height'] == 1220 and committed['distortion_model'] == 'plumb_bob'

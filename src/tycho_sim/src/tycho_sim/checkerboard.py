@@ -97,8 +97,8 @@ def camera_poses(camera, seed, count=POSES_PER_CAMERA):
 
 class CheckerboardTour(object):
     """The board's path: POSES_PER_CAMERA poses in camera 0's view, HOLD s each, then camera 1's, …,
-    then again; only `only`'s (a camera name) if given. A scene for the renderers: no robots, no ground
-    truth."""
+    then again with new poses (a person does not repeat the same ones); only `only`'s (a camera name)
+    if given. A scene for the renderers: no robots, no ground truth."""
 
     bodies = ()
 
@@ -106,25 +106,31 @@ class CheckerboardTour(object):
         names = [camera.name for camera in cameras]
         if only and only not in names:
             raise ValueError('checkerboard camera %r is not in the layout (%s)' % (only, ', '.join(names)))
-        self.cameras = list(cameras)
+        self.cameras = [camera for camera in cameras if not only or camera.name == only]
+        self.seed = seed
         self.time = 0.0
-        self.world_poses = []
-        for camera in self.cameras:
-            if only and camera.name != only:
-                continue
-            for rotation, translation in camera_poses(camera, seed):
-                # camera frame → world: rows of camera.rotation are the camera's axes in the world.
-                self.world_poses.append((camera.rotation.T @ rotation, camera.position + camera.rotation.T @ translation))
+        self._round, self._poses = None, []
 
     def step(self, dt):
         self.time += dt
 
-    def pose_index(self):
-        return int(math.floor(self.time / HOLD + 1e-9)) % len(self.world_poses)
+    def world_poses(self, round_index):
+        """The board's poses (rotation, translation) in the world in tour `round_index`."""
+        if round_index != self._round:
+            self._poses = []
+            for camera in self.cameras:
+                for rotation, translation in camera_poses(camera, self.seed * 1000 + round_index):
+                    # camera frame → world: the rows of camera.rotation are the camera's axes in the world.
+                    self._poses.append((camera.rotation.T @ rotation,
+                                        camera.position + camera.rotation.T @ translation))
+            self._round = round_index
+        return self._poses
 
     def board_in(self, camera):
         """(rotation, translation) of the board now, in `camera`'s frame."""
-        rotation, translation = self.world_poses[self.pose_index()]
+        step = int(math.floor(self.time / HOLD + 1e-9))
+        per_round = POSES_PER_CAMERA * len(self.cameras)
+        rotation, translation = self.world_poses(step // per_round)[step % per_round]
         return camera.rotation @ rotation, camera.rotation @ (translation - camera.position)
 
     def ground_truth(self, cameras):

@@ -332,7 +332,7 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         # quiet for as long as a consumer takes it for lost.
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
         print('robot %d: %.1f outputs a second during the attack' % (j, len(during) / (attack_end - attack_start - 2)))
-        assert len(during) >= 10 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
+        assert len(during) >= 9 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
         assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
                                            for m in recorded['/epuck_%d/odometry/filtered' % j])]

@@ -104,6 +104,8 @@ class Camera(object):
         self.info = info
         self.width, self.height = info['width'], info['height']
         self.focal, self.cx, self.cy = fx, cx, cy
+        #: 3 × 3 pinhole matrix of the rectified image (P's left part).
+        self.rectified_matrix = np.array([[fx, 0.0, cx], [0.0, fx, cy], [0.0, 0.0, 1.0]])
         self.lens = Lens(info['K'], info['D'], (self.width, self.height))
         self.position = np.asarray(position, np.float64)
         self.yaw = float(yaw)
@@ -119,10 +121,15 @@ class Camera(object):
 
     def project_raw(self, points):
         """Raw (distorted) pixel coordinates (…, 2) of world points (…, 3)."""
-        rel = (np.asarray(points, np.float64) - self.position) @ self.rotation.T
+        return self.raw_of_camera_points((np.asarray(points, np.float64) - self.position) @ self.rotation.T)
+
+    def raw_of_camera_points(self, points):
+        """Raw (distorted) pixel coordinates (…, 2) of points (…, 3) in the camera's frame (x right, y
+        down, z along the optical axis)."""
+        points = np.asarray(points, np.float64)
         K = self.lens.K
-        ideal = np.stack([K[0, 0] * rel[..., 0] / rel[..., 2] + K[0, 2],
-                          K[1, 1] * rel[..., 1] / rel[..., 2] + K[1, 2]], axis=-1)
+        ideal = np.stack([K[0, 0] * points[..., 0] / points[..., 2] + K[0, 2],
+                          K[1, 1] * points[..., 1] / points[..., 2] + K[1, 2]], axis=-1)
         return self.lens.raw_from_ideal(ideal)
 
     def metres_per_pixel(self, height):
@@ -143,7 +150,7 @@ class Camera(object):
 
     def world_to_pixel_affine(self, height):
         """plane_affine of the rectified image."""
-        return self.plane_affine(height, [[self.focal, 0, self.cx], [0, self.focal, self.cy], [0, 0, 1]])
+        return self.plane_affine(height, self.rectified_matrix)
 
     def unproject(self, pixels, height):
         """World points (…, 3) on the plane z = `height` seen at rectified `pixels` (…, 2)."""

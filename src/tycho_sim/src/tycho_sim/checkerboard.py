@@ -58,9 +58,7 @@ def project_board(camera, rotation, translation, points):
     """Raw pixels (n, 2) of board-plane `points` (n, 2) for the board at (rotation, translation) in the
     camera's frame, and their depths (n,)."""
     cam = np.asarray(points, np.float64) @ rotation[:, :2].T + translation
-    K = camera.lens.K
-    ideal = np.stack([K[0, 0] * cam[:, 0] / cam[:, 2] + K[0, 2], K[1, 1] * cam[:, 1] / cam[:, 2] + K[1, 2]], -1)
-    return camera.lens.raw_from_ideal(ideal), cam[:, 2]
+    return camera.raw_of_camera_points(cam), cam[:, 2]
 
 
 def camera_poses(camera, seed, count=POSES_PER_CAMERA):
@@ -153,7 +151,7 @@ class CheckerboardRenderer(object):
             self.pinhole = camera.lens.K
         else:
             map_x, map_y = xx, yy
-            self.pinhole = np.array([[camera.focal, 0, camera.cx], [0, camera.focal, camera.cy], [0, 0, 1]])
+            self.pinhole = camera.rectified_matrix
         # Where each sub-sample of each sent pixel lies in the pinhole picture (the lens is smooth: its
         # maps interpolate between pixel centres).
         self.samples = []

@@ -141,7 +141,7 @@ class CameraRenderer(object):
         self.rng = np.random.default_rng(seed)        # the fixed parts: noise bank, lamps, floor speckle
         self.dictionary = aruco.get_dictionary(dictionary_name)
         # The pinhole picture the bodies are drawn in: the lens's ideal one (K) or the rectified one (P).
-        pinhole = camera.lens.K if self.raw else [[camera.focal, 0, camera.cx], [0, camera.focal, camera.cy], [0, 0, 1]]
+        pinhole = camera.lens.K if self.raw else camera.rectified_matrix
         self.affine = camera.plane_affine(TAG_HEIGHT, pinhole)
         self.floor_affine = camera.plane_affine(0.0, pinhole)
         self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)

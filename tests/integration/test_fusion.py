@@ -114,8 +114,8 @@ def test_losing_camera_2(ros, launch, calibration_dir):
     for j in range(ROBOTS):
         messages = fused(recorded, j)
         stamps = {round(m.header.stamp.to_sec(), 6) for m in messages}
-        # An output at (nearly) every frame in which camera 0 or 1 saw the robot. (The fusion publishes
-        # once per tick: frames that arrive within one tick, on a machine too busy, give one output.)
+        # An output at (nearly) every frame in which camera 0 or 1 saw the robot, also when a busy
+        # machine delivers several frames within one tick.
         frames = [t for t, ids in seen.items() if j in ids and (off1 < t < on1 or off2 < t < on2)]
         missing = [t for t in frames if t not in stamps]
         assert len(missing) <= 0.01 * len(frames) + 1, 'tag %d: no output at %d of %d frames' % (

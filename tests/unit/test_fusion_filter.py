@@ -282,6 +282,28 @@ def test_T5d_departure_lagged_input_is_fused_at_its_time():
     assert max(abs(es[0].state[X] - 0.1 * es[0].stamp) for now, es in ticks if es) < 2e-3   # trailing: 8 mm
 
 
+def test_departure_images_that_arrive_within_one_tick_each_get_their_output():
+    # A busy machine delivers several images of a tag between two ticks: each image time is published,
+    # with the state it would have had had every image come in its own tick.
+    one_tick, own_ticks = engine(), engine()
+    started(one_tick)
+    started(own_ticks)
+    images = [(1.0 + k / 15.0, 1.0 + 0.005 * k) for k in (1, 2, 3)]
+    for stamp, x in images:
+        one_tick.add(CAM2, 7, stamp, 'odom', x, 2, 0, cov(1e-6))
+        one_tick.add(CAM0, 7, stamp, 'odom', x, 2, 0, cov(1e-6))
+    together = one_tick.tick(1.25)
+    apart = []
+    for stamp, x in images:
+        own_ticks.add(CAM2, 7, stamp, 'odom', x, 2, 0, cov(1e-6))
+        own_ticks.add(CAM0, 7, stamp, 'odom', x, 2, 0, cov(1e-6))
+        apart += own_ticks.tick(stamp)
+    assert [e.stamp for e in together] == [stamp for stamp, _ in images] == [e.stamp for e in apart]
+    for a, b in zip(together, apart):
+        assert np.allclose(a.state, b.state) and np.allclose(a.covariance, b.covariance)
+    assert one_tick.tick(1.3) == []
+
+
 def test_T5e_future_message_waits_for_its_time():
     eng = engine()
     started(eng, x=1, y=2, yaw=0)

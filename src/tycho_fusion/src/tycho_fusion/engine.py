@@ -11,8 +11,9 @@ Departures (all documented in the package README):
 - a tag is published only at the times of the images that measured it (as robot_localization with
   a sensor_timeout above the cameras' latency), never predicted past them: a prediction between two
   images goes on at full speed past a robot that stopped dead (4–5 mm at 0.13 m/s, half a frame
-  ahead), the largest errors the fusion had. robot_localization with its default sensor_timeout
-  instead moves the filter to `now` when no image is queued, and then fuses the images that arrive
+  ahead), the largest errors the fusion had. Each image time is published, also when a busy
+  machine delivers several images of a tag within one tick. robot_localization with its default
+  sensor_timeout instead moves the filter to `now` when no image is queued, and then fuses the images that arrive
   late (camera latency is well over one 30 Hz tick) as if they had been taken at `now`: its pose
   trails the truth by the latency. Here a late image is fused at its own time;
 - an absolute measurement older than the filter's time (it arrived after a newer image of another
@@ -126,6 +127,7 @@ class FusionEngine(object):
         self.rejected = 0
         self.pending = np.zeros(0, _PENDING)
         self._queued = []         # record arrays added since the last tick, joined to `pending` there
+        self._between = []        # Estimates at the earlier image times of a tick (_fuse)
         self._seq = 0
         sensors = config.sensors
         self._row_of = np.full(max(self.tag_ids, default=0) + 1, -1, np.int64)
@@ -256,6 +258,7 @@ class FusionEngine(object):
             due_now = self.pending['time'] <= now
             due, self.pending = self.pending[due_now], self.pending[~due_now]
             self._fuse(due, now)
+        out, self._between = self._between, []
         unconfirmed = self.tracks.initialised & ~self.tracks.confirmed & (now - self.tracks.started_at > self.confirm_timeout)
         forgotten = self.tracks.initialised & (now - self.tracks.last_measurement > self.forget_timeout)
         if np.any(unconfirmed | forgotten):
@@ -264,7 +267,6 @@ class FusionEngine(object):
         if np.any(going_stale):
             self.bank.freeze(np.flatnonzero(going_stale))
             self.tracks.frozen |= going_stale
-        out = []
         published = self.tracks.initialised & self.tracks.confirmed
         advanced = published & (self.tracks.filter_time > self.tracks.last_output)
         for row in np.flatnonzero(advanced):
@@ -307,6 +309,10 @@ class FusionEngine(object):
         if not len(due):
             return
         rank = _rank_in_runs(due['row'])
+        # The state after the last measurement of one image time, when the same tag has later ones in
+        # this tick, is an output of its own (tick() publishes the final one).
+        later = np.zeros(len(due), bool)
+        later[:-1] = (due['row'][1:] == due['row'][:-1]) & (due['time'][1:] > due['time'][:-1])
         # Round r fuses every tag's r-th measurement: one vectorised step per round.
         for r in range(int(rank.max()) + 1):
             batch = due[rank == r]
@@ -322,6 +328,14 @@ class FusionEngine(object):
             for group in np.unique(groups):
                 same = groups == group
                 self._correct_group(group, batch if same.all() else batch[same])
+            self._keep_between(batch['row'][later[rank == r]])
+
+    def _keep_between(self, rows):
+        """Keeps the estimates of confirmed tags `rows` at their filter times, if not yet published."""
+        rows = rows[self.tracks.confirmed[rows] & (self.tracks.filter_time[rows] > self.tracks.last_output[rows])]
+        self.tracks.last_output[rows] = self.tracks.filter_time[rows]
+        self._between += [Estimate(self.tag_ids[row], float(self.tracks.filter_time[row]), self.bank.x[row].copy(),
+                                   self.bank.P[row].copy(), False) for row in rows]
 
     def _correct_group(self, group, members):
         positions, indices = list(self._group_positions[group]), self._group_indices[group]

@@ -60,7 +60,8 @@ def test_a_video_of_a_simulated_run_tracks_as_the_run(ros, launch, calibration_d
     # A video plays on the wall clock (its frames are stamped when image_publisher sends them).
     ros.delete_param('/use_sim_time')
     recorder = TopicRecorder(ros, {CORNERS: MarkerCorners})
-    launch.start('tycho_launchers', 'multi_camera.launch', camera='video', videos=',,' + video,
+    # Played at a third of its frame rate, so that a busy machine's tracker keeps up with every frame.
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='video', videos=',,' + video, video_fps=5,
                  camera_info_dir=os.path.join(rospkg.RosPack().get_path('tycho_sim'), 'config'), **common)
     # image_publisher plays the file in a loop: twice the live run's frames cover it once at least.
     recorder.wait_until(lambda m: len(m[CORNERS]) >= 2 * len(live_frames), 240, 'the video tracked')

@@ -78,7 +78,14 @@ def calibration(launch, display, tmp_path):
     """cropper_calibration.launch camera:=sim on the display; (process, {index: window geometry})."""
     process = launch.start('tycho_launchers', 'cropper_calibration.launch', camera='sim', ratio=RATIO,
                            crop_dir=str(tmp_path), robot_count=10)
-    return process, {i: window_of(display, 'camera_%d' % i) for i in range(3)}
+    # A window is placed once its first image has given it its size: side by side, none hiding another.
+    deadline = time.time() + 60
+    while True:
+        windows = {i: window_of(display, 'camera_%d' % i) for i in range(3)}
+        if len({(x, y) for _, x, y, _, _ in windows.values()}) == 3:
+            return process, windows
+        assert time.time() < deadline, 'windows not side by side: %s' % windows
+        time.sleep(0.5)
 
 
 def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch, tmp_path):
@@ -88,8 +95,6 @@ def test_clicks_write_the_polygons_esc_writes_nothing_and_the_launch_ends(launch
         launch.env['DISPLAY'] = display.name
         try:
             process, windows = calibration(launch, display, tmp_path)
-            # Side by side, none hiding another.
-            assert len({(x, y) for _, x, y, _, _ in windows.values()}) == 3
             window, wx, wy, width, height = windows[0]
             for x, y in CLICKS[0]:
                 click(display, window, x, y)

@@ -6,12 +6,13 @@ import cv2
 import numpy as np
 import yaml
 
+from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.paths import package_dir
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
 from tycho_sim.checkerboard import CheckerboardRenderer, CheckerboardTour
 from tycho_sim.lens import Rectifier
 from tycho_sim.render import PRESETS, CameraRenderer
-from tycho_sim.world import TAG_HEIGHT, build_scene
+from tycho_sim.world import TAG_HEIGHT, arena_to_world, build_scene
 
 CONFIG_DIR = os.path.join(package_dir('tycho_sim', __file__), 'config')
 DEFAULT_LAYOUT = os.path.join(CONFIG_DIR, 'arena.yaml')
@@ -29,23 +30,29 @@ def load_layout(path=DEFAULT_LAYOUT, resolution=None):
         info = load_camera_info(os.path.join(os.path.dirname(path), entry['calibration']))
         if resolution is not None:
             info = scaled_camera_info(info, *resolution)
-        cameras.append(Camera(entry['name'], info, entry['position'], entry['yaw']))
+        cameras.append(Camera(entry['name'], info, entry['position'], entry['yaw'], entry.get('tilt', (0.0, 0.0))))
     return tuple(float(v) for v in doc['area_size']), cameras
 
 
 def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
-    """The exact transformer parameters (x_offset, y_offset, angular_offset, scale_factor) that map
-    `camera`'s pixels to the arena frame at tag height, in the transformer's convention."""
-    affine = camera.world_to_pixel_affine(TAG_HEIGHT)
-    ox, oy, oyaw = arena_origin
-    c, s = math.cos(oyaw), math.sin(oyaw)
-    flip = np.diag([-1.0, 1.0])
-    # (−u, v) = flip · A · (origin + R(oyaw) · arena_xy) = offset + (1 / scale) · R(angle) · arena_xy
-    linear = flip @ affine[:, :2] @ np.array([[c, -s], [s, c]])
-    offset = flip @ (affine[:, :2] @ (ox, oy) + affine[:, 2])
-    return {'x_offset': float(offset[0]), 'y_offset': float(offset[1]),
-            'angular_offset': math.atan2(linear[1, 0], linear[0, 0]),
-            'scale_factor': 1.0 / math.hypot(linear[0, 0], linear[1, 0])}
+    """The transformer parameters (x_offset, y_offset, angular_offset, scale_factor) that a perfect
+    board calibration gives `camera`, in the transformer's convention: the similarity from the arena
+    frame at tag height to the pixels that fits the board's nine tag centres (the board at
+    `arena_origin`). Exact everywhere for a camera that looks straight down; for a tilted one only a
+    similarity's best, at the board."""
+    board = np.array([board_tag_positions()[i] for i in CALIBRATION_TAG_IDS])
+    world = np.array([arena_to_world(x, y, 0.0, arena_origin)[:2] for x, y in board])
+    pixels = camera.project(np.column_stack([world, np.full(len(world), TAG_HEIGHT)]))
+    # (−u, v) ≈ offset + (1 / scale) · R(angle) · arena_xy, least squares (as the calibrator fits).
+    q, p = pixels * (-1.0, 1.0), board
+    pc, qc = p - p.mean(axis=0), q - q.mean(axis=0)
+    angle = math.atan2(np.sum(pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0]), np.sum(pc * qc))
+    c, s = math.cos(angle), math.sin(angle)
+    turn = np.array([[c, -s], [s, c]])
+    pixels_per_metre = np.sum(qc * (pc @ turn.T)) / np.sum(pc * pc)
+    offset = q.mean(axis=0) - pixels_per_metre * (turn @ p.mean(axis=0))
+    return {'x_offset': float(offset[0]), 'y_offset': float(offset[1]), 'angular_offset': angle,
+            'scale_factor': 1.0 / pixels_per_metre}
 
 
 class Arena(object):

@@ -1,9 +1,10 @@
-"""Cameras that look straight down on the arena, and their camera_info YAML files.
+"""Cameras hung above the arena, and their camera_info YAML files.
 
 World frame: on the floor, origin at the centre of the tracking area, z up. A camera's `yaw` is the
 direction, in the world, of its image x axis; its image y axis is then yaw − 90° (the image is the view
-from above, not mirrored) and its optical axis points straight down. Pixel coordinates follow OpenCV:
-pixel centres at integers.
+from above, not mirrored) and its optical axis points down — tipped by its `tilt`, the rotations (rad)
+of the camera about its own image x and then image y axes that a hand-mounted camera has. Pixel
+coordinates follow OpenCV: pixel centres at integers.
 
 A camera's calibration file is its camera_info: the lens (camera matrix K, plumb_bob distortion D) of
 its raw images, and the rectified pinhole P that image_proc resamples them into, the image the
@@ -89,11 +90,21 @@ def scaled_camera_info(info, width, height):
     return scaled
 
 
-class Camera(object):
-    """A camera looking straight down from `position`: its lens (K, D) makes the raw image, its
-    rectified pinhole P (square pixels) the image that the tracker sees."""
+def _about_x(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
-    def __init__(self, name, info, position, yaw):
+
+def _about_y(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+class Camera(object):
+    """A camera at `position` looking down, turned by `yaw` and tipped by `tilt`: its lens (K, D)
+    makes the raw image, its rectified pinhole P (square pixels) the image that the tracker sees."""
+
+    def __init__(self, name, info, position, yaw, tilt=(0.0, 0.0)):
         fx, cx, fy, cy = info['P'][0], info['P'][2], info['P'][5], info['P'][6]
         if abs(fx - fy) > 1e-9 * fx:
             raise ValueError('camera %s: fx and fy of the projection matrix differ; the simulated arena needs '
@@ -109,9 +120,11 @@ class Camera(object):
         self.lens = Lens(info['K'], info['D'], (self.width, self.height))
         self.position = np.asarray(position, np.float64)
         self.yaw = float(yaw)
+        self.tilt = (float(tilt[0]), float(tilt[1]))
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        # Rows: the camera's x, y, z axes in world coordinates.
-        self.rotation = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
+        straight_down = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
+        # Rows: the camera's x, y, z axes in world coordinates (tipped about its own axes).
+        self.rotation = (_about_x(self.tilt[0]) @ _about_y(self.tilt[1])).T @ straight_down
 
     def project(self, points):
         """Rectified pixel coordinates (…, 2) of world points (…, 3)."""
@@ -133,30 +146,27 @@ class Camera(object):
         return self.lens.raw_from_ideal(ideal)
 
     def metres_per_pixel(self, height):
-        """Ground sampling distance of the rectified image on the horizontal plane at `height`."""
-        return (self.position[2] - height) / self.focal
+        """Ground sampling distance of the rectified image on the horizontal plane at `height`, at the
+        image centre (a tilted camera's varies by a few per cent across its view)."""
+        return (self.position[2] - height) / self.focal / -self.rotation[2, 2]
 
-    def plane_affine(self, height, matrix):
-        """2×3 matrix A with pixel = A · (x, y, 1) for world points on the plane z = `height`, in the
-        pinhole image of camera `matrix` (3 × 3: P's for rectified pixels, K for the lens's ideal ones).
+    def plane_homography(self, height, matrix):
+        """3 × 3 H with pixel ~ H · (x, y, 1) for world points on the plane z = `height`, in the
+        pinhole image of camera `matrix` (3 × 3: P's for rectified pixels, K for the lens's ideal ones)."""
+        # Camera coordinates of (x, y, height): x · r_x + y · r_y + (height · r_z − R · position).
+        R = self.rotation
+        columns = np.column_stack([R[:, 0], R[:, 1], R[:, 2] * height - R @ self.position])
+        H = np.asarray(matrix, np.float64) @ columns
+        return H / H[2, 2]
 
-        Exact, because the image plane is parallel to that plane.
-        """
-        matrix = np.asarray(matrix, np.float64)
-        depth = self.position[2] - height
-        linear = np.diag([matrix[0, 0], matrix[1, 1]]) @ self.rotation[:2, :2] / depth
-        offset = matrix[:2, 2] - linear @ self.position[:2]
-        return np.hstack([linear, offset[:, None]])
-
-    def world_to_pixel_affine(self, height):
-        """plane_affine of the rectified image."""
-        return self.plane_affine(height, self.rectified_matrix)
+    def world_to_pixel_homography(self, height):
+        """plane_homography of the rectified image."""
+        return self.plane_homography(height, self.rectified_matrix)
 
     def unproject(self, pixels, height):
         """World points (…, 3) on the plane z = `height` seen at rectified `pixels` (…, 2)."""
-        a = self.world_to_pixel_affine(height)
-        inverse = np.linalg.inv(a[:, :2])
-        xy = (np.asarray(pixels, np.float64) - a[:, 2]) @ inverse.T
+        pixels = np.asarray(pixels, np.float64)
+        xy = apply_homography(np.linalg.inv(self.world_to_pixel_homography(height)), pixels)
         return np.concatenate([xy, np.full(xy.shape[:-1] + (1,), float(height))], axis=-1)
 
     def sees(self, pixels, margin=0.0):
@@ -165,6 +175,13 @@ class Camera(object):
         lo, hi_x, hi_y = -0.5 + margin, self.width - 0.5 - margin, self.height - 0.5 - margin
         return bool(np.all((pixels[..., 0] >= lo) & (pixels[..., 0] <= hi_x)
                            & (pixels[..., 1] >= lo) & (pixels[..., 1] <= hi_y)))
+
+
+def apply_homography(H, points):
+    """H (3 × 3) applied to points (…, 2)."""
+    points = np.asarray(points, np.float64)
+    mapped = points @ H[:, :2].T + H[:, 2]
+    return mapped[..., :2] / mapped[..., 2:]
 
 
 def uncalibrated_camera_info(name, width, height):

@@ -2,8 +2,8 @@
 
 Each drawn part (a tag, an e-puck shell, a plate) is a texture in its own metric frame, box-filtered
 once per camera to about the camera's pixel size, then mapped into a pinhole picture with its exact
-projection (an affine map, since the cameras look straight down) and bilinear interpolation:
-anti-aliased, with the true perspective. A raw camera's picture is then bent by its lens (each raw
+projection (the homography of its plane: a tilted camera's perspective too) and bilinear
+interpolation: anti-aliased, with the true perspective. A raw camera's picture is then bent by its lens (each raw
 pixel takes the pinhole picture where the lens shows it, tycho_sim.lens) and recorded through its
 Bayer mosaic (one channel per pixel, RGGB); a rectified camera's is the pinhole picture of P, in bgr8.
 Effects, all seeded: defocus (Gaussian), motion blur (speed × exposure, along the motion), sensor
@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from tycho_common import aruco
+from tycho_sim.camera import apply_homography
 from tycho_sim.lens import bayer_channels
 from tycho_sim.world import EPUCK_RADIUS, MARKER_SIZE, TAG_HEIGHT, TAG_SIZE, BOARD_SIZE, \
     dictionary_sheet_size, rotation
@@ -142,8 +143,8 @@ class CameraRenderer(object):
         self.dictionary = aruco.get_dictionary(dictionary_name)
         # The pinhole picture the bodies are drawn in: the lens's ideal one (K) or the rectified one (P).
         pinhole = camera.lens.K if self.raw else camera.rectified_matrix
-        self.affine = camera.plane_affine(TAG_HEIGHT, pinhole)
-        self.floor_affine = camera.plane_affine(0.0, pinhole)
+        self.homography = camera.plane_homography(TAG_HEIGHT, pinhole)
+        self.floor_homography = camera.plane_homography(0.0, pinhole)
         self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)
         # (h, w, 2) float32: the pinhole pixel each raw pixel shows.
         self.maps = np.dstack(camera.lens.ideal_maps()) if self.raw and camera.lens.distorts else None
@@ -191,8 +192,7 @@ class CameraRenderer(object):
 
     def _floor_albedo(self):
         # Tiles fixed in the world (0.5 m, 1 cm dark joints), seen on the floor plane z = 0.
-        a = self.floor_affine
-        world = (self._pinhole_of_pixels() - a[:, 2]) @ np.linalg.inv(a[:, :2]).T
+        world = apply_homography(np.linalg.inv(self.floor_homography), self._pinhole_of_pixels())
         tile = 0.5
         ix, iy = np.floor(world[..., 0] / tile), np.floor(world[..., 1] / tile)
         shade = np.random.default_rng(7).uniform(0.38, 0.50, (64, 64))
@@ -250,10 +250,12 @@ class CameraRenderer(object):
         return frame
 
     def _draw_body(self, frame, noise, body, rng):
-        fx, cam = self.realism, self.camera
-        a2, at = self.affine[:, :2], self.affine[:, 2]
-        centre = a2 @ (body.x, body.y) + at
-        blur = a2 @ (body.vx, body.vy) * fx.exposure
+        fx, cam, H = self.realism, self.camera, self.homography
+        centre = apply_homography(H, (body.x, body.y))
+        # The motion blur: the body's velocity through the projection's derivative at its centre.
+        w = H[2] @ (body.x, body.y, 1.0)
+        jacobian = (H[:2, :2] - np.outer(centre, H[2, :2])) / w
+        blur = jacobian @ (body.vx, body.vy) * fx.exposure
         reach = body.radius / self.pixel_size + math.hypot(*blur) / 2 + 3 * fx.defocus_sigma + 2
         if self.maps is not None:
             # Centre, blur and reach in the raw image.
@@ -270,20 +272,19 @@ class CameraRenderer(object):
         local = np.array([[texel, 0.0, -origin[0] * texel], [0.0, -texel, origin[1] * texel]])
         world = rotation(body.yaw) @ local
         world[:, 2] += (body.x, body.y)
-        texel_to_pinhole = np.vstack([np.hstack([a2 @ world[:, :2], (a2 @ world[:, 2] + at)[:, None]]), [0, 0, 1]])
+        texel_to_pinhole = H @ np.vstack([world, [0.0, 0.0, 1.0]])
         size = (w * SUPERSAMPLE, h * SUPERSAMPLE)
         if self.maps is None:
             # Supersampled patch ← texel, where the patch coordinate of pixel u is s · (u − x0 + 0.5) − 0.5.
             to_patch = np.array([[SUPERSAMPLE, 0.0, SUPERSAMPLE * (0.5 - x0) - 0.5],
-                                 [0.0, SUPERSAMPLE, SUPERSAMPLE * (0.5 - y0) - 0.5]])
-            acc = cv2.warpAffine(texture, to_patch @ texel_to_pinhole, size, flags=cv2.INTER_LINEAR,
-                                 borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+                                 [0.0, SUPERSAMPLE, SUPERSAMPLE * (0.5 - y0) - 0.5], [0.0, 0.0, 1.0]])
+            acc = cv2.warpPerspective(texture, to_patch @ texel_to_pinhole, size, flags=cv2.INTER_LINEAR,
+                                      borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         else:
             # Through the lens: each supersample of the raw box takes the texture where the lens shows it
             # (the lens's map interpolated between raw pixel centres, then pinhole → texel).
             pinhole = cv2.resize(self.maps[y0:y1, x0:x1], size, interpolation=cv2.INTER_LINEAR)
-            to_texel = cv2.invertAffineTransform(texel_to_pinhole[:2])
-            texel_xy = cv2.transform(pinhole, to_texel)
+            texel_xy = cv2.perspectiveTransform(pinhole, np.linalg.inv(texel_to_pinhole)).astype(np.float32)
             acc = cv2.remap(texture, texel_xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                             borderValue=0)
         acc = cv2.resize(acc, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0

@@ -63,7 +63,7 @@ def test_averaging_noisy_frames_and_residual():
     for _ in range(40):
         board.add(synthetic_frame(truth, noise=0.3, rng=rng, extra_ids=(3, 4)))
     assert board.complete and len(board.views) == 30
-    result, residual, problem = board.result()
+    result, residual, pose, problem = board.result()
     assert problem is None
     assert abs(math.remainder(result.angular_offset - truth.angular_offset, 2 * math.pi)) < math.radians(0.05)
     assert result.scale_factor == pytest.approx(truth.scale_factor, rel=1e-3)
@@ -100,7 +100,7 @@ def test_bad_views_are_refused_and_never_make_a_result():
     assert board.add(frame._replace(corners=mirrored))[1] is not None
     assert board.views == [] and not board.complete
     assert board.add(frame) == ([], None) and board.complete
-    assert board.result()[2] is None
+    assert board.result()[3] is None
 
 
 def test_fit_problem_refuses_non_finite_and_nan_residuals():

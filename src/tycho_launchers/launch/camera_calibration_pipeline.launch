@@ -9,6 +9,8 @@
   <arg name="subpixel_corners" doc="true: the calibrator reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="frames" doc="qualifying frames averaged"/>
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
+  <arg name="camera_pose" doc="true: find the camera's pose too (needs a calibrated camera_info)"/>
+  <arg name="min_sightings" doc="markers outside the board collected for the camera's pose"/>
 
   <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
@@ -20,5 +22,7 @@
     <param name="output_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="frames" value="$(arg frames)"/>
     <param name="max_residual_mm" value="$(arg max_residual_mm)"/>
+    <param name="camera_pose" value="$(arg camera_pose)"/>
+    <param name="min_sightings" value="$(arg min_sightings)"/>
   </node>
 </launch>

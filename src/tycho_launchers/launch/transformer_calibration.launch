@@ -1,9 +1,12 @@
 <launch>
   <!-- Transformer calibration: place the nine-tag board at the centre of the arena, aligned with its
-       axes, and run
+       axes, let robots drive around it (tags not on the board: not 10, 17, 22, 23, 31, 37, 38, 40, 45),
+       or carry a tag through every camera's view, and run
          roslaunch tycho_launchers transformer_calibration.launch [camera:=vimba|sim]
-       Each camera's calibrator writes camera_<i>_transformer.yaml into calibration_dir; the launch ends
-       by itself once all three are done (or after the supervisor's timeout). -->
+       Each camera's calibrator writes camera_<i>_transformer.yaml into calibration_dir — the board
+       fixes the arena frame, the markers seen all over the view the camera's tilt — saying which parts
+       of its view still lack a marker; the launch ends by itself once all three are done (or after the
+       supervisor's timeout). -->
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena's board"/>
   <arg name="calibration_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
@@ -13,12 +16,16 @@
   <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/marker_corners); false: whole pixels (tracker/positions_stamped), as the original"/>
   <arg name="frames" default="30" doc="qualifying frames averaged per camera"/>
   <arg name="max_residual_mm" default="5.0" doc="refuse a calibration whose fit residual (RMS) exceeds this"/>
+  <arg name="camera_pose" default="true" doc="true: find each camera's pose (the camera model; needs calibrated camera_info); false: the original's similarity only, from the board alone"/>
+  <arg name="min_sightings" default="600" doc="markers outside the board each calibrator collects for its camera's pose"/>
   <arg name="timeout" default="600" doc="s before the supervisor gives up"/>
   <!-- Simulated arena only. -->
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>
   <arg name="camera_output" default="raw" doc="sim: raw (Bayer images with lens distortion, through image_proc, as the real cameras) | rectified (drawn rectified, no image_proc; cheaper)"/>
   <arg name="arena_origin" default="" doc="sim: pose [x, y, yaw] of the board in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="real_time_factor" default="1.0" doc="sim: below 1 runs slower than real time"/>
+  <arg name="robot_count" default="20" doc="sim: e-pucks driving around the board (those whose tags are on the board stay out)"/>
+  <arg name="seed" default="0" doc="sim: random seed of the robots' walk"/>
 
   <node pkg="tycho_transformer" type="supervisor" name="supervisor" output="screen" required="true">
     <param name="timeout" value="$(arg timeout)"/>
@@ -29,6 +36,8 @@
     <arg name="camera_output" value="$(arg camera_output)"/>
     <arg name="arena_origin" value="$(arg arena_origin)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="robot_count" value="$(arg robot_count)"/>
+    <arg name="seed" value="$(arg seed)"/>
   </include>
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
     <arg name="index" value="0"/>

@@ -1,9 +1,10 @@
 """Messages of planar poses: the one builder of nav_msgs/Odometry used by the transformer, the fusion
-and the simulator's ground truth, the matching reader, and the builders of tycho_msgs/TagPoses and of
-a camera's view outline (geometry_msgs/PolygonStamped)."""
+and the simulator's ground truth, the matching reader, and the builders of tycho_msgs/TagPoses, of
+a camera's view outline (geometry_msgs/PolygonStamped) and of a camera's pose for tf2
+(geometry_msgs/TransformStamped)."""
 import math
 
-from geometry_msgs.msg import Point32, PolygonStamped, Quaternion
+from geometry_msgs.msg import Point32, PolygonStamped, Quaternion, TransformStamped
 from nav_msgs.msg import Odometry
 from tycho_msgs.msg import TagPose, TagPoses
 
@@ -58,4 +59,15 @@ def view_message(stamp, frame_id, outline):
     msg = PolygonStamped()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.polygon.points = [Point32(float(x), float(y), 0.0) for x, y in outline]
+    return msg
+
+
+def transform_message(stamp, parent, child, position, quaternion):
+    """geometry_msgs/TransformStamped of frame `child` in `parent`: `position` (3) and `quaternion`
+    (x, y, z, w)."""
+    msg = TransformStamped()
+    msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, parent, child
+    t, r = msg.transform.translation, msg.transform.rotation
+    t.x, t.y, t.z = (float(v) for v in position)
+    r.x, r.y, r.z, r.w = (float(v) for v in quaternion)
     return msg

@@ -10,10 +10,9 @@ import math
 
 import numpy as np
 
-from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
+from tycho_common.board import BOARD_HEIGHT, CALIBRATION_TAG_IDS, MARKER_SIZE, board_tag_positions, marker_corners_local
 
-TAG_HEIGHT = 0.14          # m, tag above the floor (e-puck with omni-vision module)
-MARKER_SIZE = 0.04         # m, black-bordered ArUco marker
+TAG_HEIGHT = BOARD_HEIGHT  # m, tag above the floor (e-puck with omni-vision module), as the board's
 TAG_SIZE = 0.05            # m, marker plus 0.5 cm white margin
 EPUCK_RADIUS = 0.035       # m, 7 cm body
 MAX_SPEED = 0.13           # m/s, e-puck top speed
@@ -27,10 +26,8 @@ ROBOT_CLEARANCE = 0.01     # m kept between two bodies
 DEFAULT_BOARD_POSE = (0.03, -0.02, 0.05)
 SCENARIOS = ('robots', 'static', 'calibration_board', 'dictionary', 'checkerboard')
 
-# Corners of a tag in its own frame, OpenCV's order: TL, TR, BR, BL of the printed marker. The
-# printed marker's top edge points to the tag's +y, its left-to-right direction is the tag's +x.
-_HALF = MARKER_SIZE / 2
-MARKER_CORNERS_LOCAL = np.array([[-_HALF, _HALF], [_HALF, _HALF], [_HALF, -_HALF], [-_HALF, -_HALF]])
+# Corners of a tag in its own frame (tycho_common.board's convention).
+MARKER_CORNERS_LOCAL = marker_corners_local(MARKER_SIZE)
 
 def marker_corners_world(x, y, yaw, size=MARKER_SIZE):
     """(4, 3) world coordinates (at tag height) of the corners of a marker of side `size` centred at
@@ -148,10 +145,11 @@ class RandomWalk(object):
 
     PAUSE_SHARE = 0.2
 
-    def __init__(self, area_size, seed, max_speed=MAX_SPEED):
+    def __init__(self, area_size, seed, max_speed=MAX_SPEED, keep_out=()):
         self.half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
         self.rng = np.random.default_rng(seed)
         self.max_speed = max_speed
+        self.keep_out = list(keep_out)     # (x, y, radius) the robots stay out of, as if it were a wall
         self.plans = {}
 
     def _new_plan(self, blocked, after_pause=False):
@@ -184,7 +182,8 @@ class RandomWalk(object):
             target = positions[index] + speed * dt * np.array([math.cos(yaw), math.sin(yaw)])
             others = np.delete(positions, index, axis=0)
             free = np.all(np.abs(target) <= self.half) and (
-                len(others) == 0 or np.min(np.hypot(*(others - target).T)) >= min_distance)
+                len(others) == 0 or np.min(np.hypot(*(others - target).T)) >= min_distance) and all(
+                math.hypot(target[0] - x, target[1] - y) >= r + EPUCK_RADIUS + ROBOT_CLEARANCE for x, y, r in self.keep_out)
             if not free:
                 # Turn on the spot, and keep turning for a while before trying a new run.
                 target = positions[index]
@@ -194,6 +193,17 @@ class RandomWalk(object):
             body.omega = turn
             body.x, body.y, body.yaw = target[0], target[1], wrap_angle(yaw)
             positions[index] = target
+
+
+class BoardStands(object):
+    """The first body (the calibration board) stands still; `motion` moves the others."""
+
+    def __init__(self, motion):
+        self.motion = motion
+
+    def step(self, bodies, time, dt):
+        Static().step(bodies[:1], time, dt)
+        self.motion.step(bodies[1:], time, dt)
 
 
 class SheetPath(object):
@@ -222,15 +232,17 @@ def _epuck(tag_id, x, y, yaw):
     return Body(layers, x, y, yaw, radius=EPUCK_RADIUS)
 
 
-def place_robots(ids, area_size, rng):
-    """e-pucks with `ids` at random non-overlapping poses inside the area."""
+def place_robots(ids, area_size, rng, keep_out=()):
+    """e-pucks with `ids` at random non-overlapping poses inside the area, out of the `keep_out`
+    circles (x, y, radius)."""
     half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
     min_distance = 2 * EPUCK_RADIUS + ROBOT_CLEARANCE
     placed = []
     for tag_id in ids:
         for _ in range(10000):
             x, y = rng.uniform(-half, half)
-            if all(math.hypot(x - b.x, y - b.y) >= min_distance for b in placed):
+            if all(math.hypot(x - b.x, y - b.y) >= min_distance for b in placed) and all(
+                    math.hypot(x - kx, y - ky) >= r + EPUCK_RADIUS + ROBOT_CLEARANCE for kx, ky, r in keep_out):
                 placed.append(_epuck(tag_id, x, y, rng.uniform(-math.pi, math.pi)))
                 break
         else:
@@ -257,11 +269,14 @@ def build_scene(scenario, area_size, robot_ids=(), seed=0, arena_origin=(0.0, 0.
         bodies = place_robots(robot_ids, area_size, rng)
         motion = RandomWalk(area_size, seed + 1) if scenario == 'robots' else Static()
     elif scenario == 'calibration_board':
+        # The board, and the robots whose tags are not on it driving around it.
         layers = [Layer('board', None, (0.0, 0.0))]
         layers += [Layer('tag', i, board_tag_positions()[i]) for i in CALIBRATION_TAG_IDS]
-        bodies = [Body(layers, arena_origin[0], arena_origin[1], arena_origin[2],
-                       radius=BOARD_SIZE / math.sqrt(2))]
-        motion = Static()
+        board = Body(layers, arena_origin[0], arena_origin[1], arena_origin[2], radius=BOARD_SIZE / math.sqrt(2))
+        keep_out = [(board.x, board.y, board.radius)]
+        robots = place_robots([i for i in robot_ids if i not in CALIBRATION_TAG_IDS], area_size, rng, keep_out)
+        bodies = [board] + robots
+        motion = BoardStands(RandomWalk(area_size, seed + 1, keep_out=keep_out))
     elif scenario == 'dictionary':
         width, height = dictionary_sheet_size()
         rows = -(-DICTIONARY_SIZE // DICTIONARY_COLUMNS)

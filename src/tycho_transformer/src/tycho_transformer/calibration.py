@@ -1,13 +1,20 @@
-"""Transformer calibration maths: the board seen by a camera → x_offset, y_offset, angular_offset,
-scale_factor (the original's method, with its weaknesses fixed).
+"""Transformer calibration maths: the board seen by a camera → the original's similarity (x_offset,
+y_offset, angular_offset, scale_factor, its weaknesses fixed) and, where the camera's intrinsics are
+known, the camera's pose in the arena (tycho_transformer.pose_fit).
 
-Per qualifying frame (all nine board tags present, each once; other tags may be in view), the nine
-tag centres in the x-negated image frame q_k are fitted to the ideal board p_k by a least-squares
-similarity q ≈ t + (1 / scale) · R(angle) · p: offsets = t (the board centre from all nine tags), an
-angle that works for any camera rotation, scale = metres per pixel. Frames are then averaged (the
-angle on the circle) and the fit residual is the RMS distance, over every frame and tag, between the
-observed centres mapped to the arena and the ideal board.
+Similarity: per qualifying frame (all nine board tags present, each once; other tags may be in view),
+the nine tag centres in the x-negated image frame q_k are fitted to the ideal board p_k by a
+least-squares similarity q ≈ t + (1 / scale) · R(angle) · p: offsets = t (the board centre from all
+nine tags), an angle that works for any camera rotation, scale = metres per pixel. Frames are then
+averaged (the angle on the circle) and the fit residual is the RMS distance, over every frame and tag,
+between the observed centres mapped to the arena and the ideal board.
+
+Camera pose: the board's corners in the frames where it stands where it stood first (the reference:
+the arena frame), and every other marker seen — robots' tags driving through the view, or the board
+carried elsewhere — as squares of known side at unknown places on the tag plane, until those cover
+the image (PoseSettings.min_cells of a 4 × 3 grid, min_sightings in all).
 """
+import collections
 import math
 import os
 import time
@@ -15,10 +22,13 @@ import time
 import numpy as np
 import yaml
 
+from tycho_common.camera_model import CameraModel, CameraModelError
 from tycho_common.checks import Problem
 from tycho_common.paths import package_dir
-from tycho_common.board import CALIBRATION_TAG_IDS, GRID_DIM, board_tag_positions
-from tycho_transformer.transform import Calibration, arena_from_pixels
+from tycho_common.board import (BOARD_HEIGHT, CALIBRATION_TAG_IDS, GRID_DIM, MARKER_SIZE, board_corner_positions,
+                                board_tag_positions)
+from tycho_transformer.pose_fit import GRID, coverage, fit_camera_pose
+from tycho_transformer.transform import Calibration, CalibrationError, arena_from_pixels, calibration_from_values
 
 
 def calibration_file(namespace, directory=None):
@@ -28,6 +38,40 @@ def calibration_file(namespace, directory=None):
         directory = os.path.join(package_dir('tycho_transformer', __file__), 'config')
     name = namespace.strip('/').replace('/', '_') or 'camera'
     return os.path.join(directory, '%s_transformer.yaml' % name)
+
+
+def read_calibration_file(path):
+    """(the calibration file's mapping, its source as named in messages): {} for a file that is not
+    there or unreadable, the source then saying so."""
+    try:
+        with open(path) as stream:
+            values = yaml.safe_load(stream) or {}
+        if not isinstance(values, dict):
+            raise ValueError('not a mapping')
+        return values, path
+    except FileNotFoundError:
+        return {}, path + ' (file not found)'
+    except (OSError, ValueError, yaml.YAMLError) as error:
+        return {}, path + ' (unreadable: %s)' % str(error).replace('\n', ' ')
+
+
+def camera_of(values, source, use_pose=True, tag_height=None):
+    """(the transformer's camera — a CameraModel from the file's camera_pose, or the similarity of its
+    four keys —, a line saying which) from a calibration file's mapping `values`; CalibrationError
+    naming `source` and the fix for anything unusable. tag_height: the tag plane, if not the board's."""
+    similarity = calibration_from_values(values, source)
+    pose = values.get('camera_pose')
+    if pose is None or not use_pose:
+        why = ('no camera_pose in %s' % source) if pose is None else '~use_camera_pose is false'
+        return similarity, ('the similarity (%s): exact only for a camera looking straight down; the calibration '
+                            'finds the camera\'s pose when its camera_info is calibrated' % why)
+    try:
+        model = CameraModel.from_values(pose, tag_height)
+    except CameraModelError as error:
+        raise CalibrationError('transformer calibration: %s in %s; run `roslaunch tycho_launchers '
+                               'transformer_calibration.launch` to calibrate the cameras' % (error, source))
+    return model, ('the camera model: optical centre at (%.4f, %.4f, %.4f) m, %.2f° off the vertical, tags at %.3f m'
+                   % (tuple(model.centre) + (math.degrees(model.off_vertical), model.tag_height)))
 
 
 def board_centres(frame):
@@ -108,45 +152,182 @@ def residual(calibration, views, grid_dim=GRID_DIM):
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
+PoseSettings = collections.namedtuple('PoseSettings', 'board_height tag_height marker_size min_sightings min_cells '
+                                                    'max_reprojection_px max_view_error_mm')
+PoseSettings.__doc__ = """How the camera's pose is calibrated: the board's height and the tag plane's
+(m above the floor), the markers' side (m), the sightings needed and the cells of the 4 × 3 image
+grid they must cover, and the largest RMS reprojection error (px) and predicted view error (mm,
+PoseFit.view_error_mm) accepted."""
+POSE_DEFAULTS = PoseSettings(board_height=BOARD_HEIGHT, tag_height=BOARD_HEIGHT, marker_size=MARKER_SIZE,
+                             min_sightings=1500, min_cells=10, max_reprojection_px=0.5, max_view_error_mm=1.0)
+REFERENCE_SHIFT_PX = 3.0   # a board whose tags moved more than this from the first view stands elsewhere
+SIGHTING_SPACING_PX = 5.0  # a marker is a new sighting once it moved this far from its last one
+
+
 class BoardCalibration(object):
-    """Collects views of the board until `frames` usable ones are in, then gives the averaged
+    """Collects views of the board until `frames` usable ones are in — and, for the camera's pose
+    (`set_intrinsics` given a rectified pinhole), sightings of markers over the image — then gives the
     calibration. A view whose own fit is not usable (fit_problem) is refused, so that one bad frame
     cannot spoil the average."""
 
-    def __init__(self, frames=30, grid_dim=GRID_DIM, max_residual_m=0.005):
+    def __init__(self, frames=30, grid_dim=GRID_DIM, max_residual_m=0.005, pose=None):
         self.frames, self.grid_dim, self.max_residual_m = frames, grid_dim, max_residual_m
+        self.pose = pose
         self.views = []
+        self.board_corners = []     # the reference views' (36, 2) corners, in board_corner_positions order
+        self.sightings = []         # (4, 2) corners of every other marker
+        self.cell_counts = np.zeros(GRID[::-1], int)
+        self._last_sighting = {}    # tag ID → centre of its last sighting kept
+        self.matrix, self.size = None, None
+
+    def set_intrinsics(self, matrix, size):
+        """The rectified pinhole (3 × 3) of the images and their (width, height); None: unknown (an
+        uncalibrated camera), the pose is then not calibrated."""
+        self.matrix = None if matrix is None else np.asarray(matrix, np.float64).reshape(3, 3)
+        self.size = tuple(size)
+
+    @property
+    def wants_pose(self):
+        return self.pose is not None and self.matrix is not None
 
     def add(self, frame):
         """(board tag IDs the frame lacks, Problem of a refused view or None); the frame's view of the
-        board is kept when it shows all nine tags, each once, and fits."""
+        board is kept when it shows all nine tags, each once, where the board stood first, and fits;
+        its other markers are kept as sightings."""
         centres, missing = board_centres(frame)
-        if missing or self.complete:
+        at_reference = not missing and self._at_reference(centres)
+        if self.wants_pose:
+            self._add_sightings(frame, board_tags=at_reference)
+        if missing or not at_reference or len(self.views) >= self.frames:
             return missing, None
         fit = fit_board(centres, self.grid_dim)
         with np.errstate(all='ignore'):
             problem = fit_problem(fit, residual(fit, [centres], self.grid_dim), self.max_residual_m, self.grid_dim)
         if problem is None:
             self.views.append(centres)
+            ids = frame.ids.tolist()
+            self.board_corners.append(np.concatenate([frame.corners[ids.index(i)] for i in CALIBRATION_TAG_IDS]))
         return [], problem
+
+    def _at_reference(self, centres):
+        if not self.views:
+            return True
+        first = self.views[0]
+        return max(np.hypot(*(centres[i] - first[i])) for i in CALIBRATION_TAG_IDS) <= REFERENCE_SHIFT_PX
+
+    def _add_sightings(self, frame, board_tags):
+        """Every marker but the reference board's that moved since it was last kept (a robot that
+        stands still adds nothing new), while its image cell holds fewer than its share."""
+        cap = 2 * self.pose.min_sightings // (GRID[0] * GRID[1])
+        for tag_id, corners in zip(frame.ids.tolist(), frame.corners):
+            if board_tags and tag_id in CALIBRATION_TAG_IDS:
+                continue
+            centre = corners.mean(axis=0)
+            last = self._last_sighting.get(tag_id)
+            if last is not None and np.hypot(*(centre - last)) < SIGHTING_SPACING_PX:
+                continue
+            cell = tuple(np.argwhere(coverage(corners[None], self.size))[0])
+            if self.cell_counts[cell] < cap:
+                self.cell_counts[cell] += 1
+                self.sightings.append(np.array(corners, np.float64))
+                self._last_sighting[tag_id] = centre
+
+    def pose_progress(self):
+        """(sightings, cells covered, cells needed)."""
+        return len(self.sightings), int(np.count_nonzero(self.cell_counts)), self.pose.min_cells
+
+    def empty_cells(self):
+        """Names of the image's grid cells without a sighting (e.g. 'top left')."""
+        rows, cols = ('top', 'middle', 'bottom'), ('left', 'centre left', 'centre right', 'right')   # GRID
+        return ['%s %s' % (rows[r], cols[c]) for r, c in np.argwhere(self.cell_counts == 0)]
 
     @property
     def complete(self):
-        return len(self.views) >= self.frames
+        if len(self.views) < self.frames:
+            return False
+        if not self.wants_pose:
+            return True
+        sightings, cells, needed = self.pose_progress()
+        return sightings >= self.pose.min_sightings and cells >= needed
 
     def result(self):
-        """(Calibration, residual in metres, Problem or None) of the views collected: the Problem
-        says why the result must not be written."""
-        calibration = average([fit_board(view, self.grid_dim) for view in self.views])
-        with np.errstate(all='ignore'):
-            residual_m = residual(calibration, self.views, self.grid_dim)
-        return calibration, residual_m, fit_problem(calibration, residual_m, self.max_residual_m, self.grid_dim)
+        """(Calibration, residual in metres, PoseFit or None, Problem or None) of the views collected:
+        the Problem says why the result must not be written (the pose's included, when wanted)."""
+        if not self.views:
+            calibration, residual_m = Calibration(*[float('nan')] * 4), float('nan')
+        else:
+            calibration = average([fit_board(view, self.grid_dim) for view in self.views])
+            with np.errstate(all='ignore'):
+                residual_m = residual(calibration, self.views, self.grid_dim)
+        problem = fit_problem(calibration, residual_m, self.max_residual_m, self.grid_dim)
+        pose = None
+        if problem is None and self.wants_pose:
+            pose, problem = self._pose()
+        return calibration, residual_m, pose, problem
+
+    def _pose(self):
+        """(PoseFit or None, Problem or None) of the camera's pose."""
+        settings = self.pose
+        sightings, cells, needed = self.pose_progress()
+        if cells < needed or sightings < settings.min_sightings:
+            return None, Problem('calibration coverage', 'markers seen in %d of the %d cells of the image (%d '
+                                 'needed) and %d sightings (%d needed): the board alone, at one place of the '
+                                 'view, cannot tell the camera\'s tilt; let robots drive (or carry a tag) through '
+                                 'the view, also at %s' % (cells, GRID[0] * GRID[1], needed, sightings,
+                                                           settings.min_sightings, ', '.join(self.empty_cells())))
+        board = board_corner_positions(self.grid_dim, settings.marker_size, settings.board_height)
+        fit = fit_camera_pose(self.matrix, self.size, settings.tag_height, np.tile(board, (len(self.board_corners), 1)),
+                              np.concatenate(self.board_corners), np.array(self.sightings), settings.marker_size)
+        if fit is None:
+            return None, Problem('calibration pose', 'no camera pose explains the board\'s corners')
+        wrong = fit.model.problem()
+        if wrong:
+            return fit, Problem('calibration pose', 'the camera pose found puts %s' % wrong)
+        worst = max(fit.reference_px, fit.sightings_px)
+        if not worst <= settings.max_reprojection_px:
+            return fit, Problem('calibration reprojection', 'corners reprojected %.2f px RMS off (board %.2f, markers '
+                                '%.2f; max_reprojection_px %.2f): check the camera_info (image_proc\'s rectified '
+                                'image?), the marker size %.3f m and that the board is flat'
+                                % (worst, fit.reference_px, fit.sightings_px, settings.max_reprojection_px,
+                                   settings.marker_size))
+        if not fit.view_error_mm <= settings.max_view_error_mm:
+            return fit, Problem('calibration uncertain', 'the pose leaves up to %.2f mm of uncertainty in the view '
+                                '(max_view_error_mm %.2f): collect more sightings across the image'
+                                % (fit.view_error_mm, settings.max_view_error_mm))
+        return fit, None
 
 
-def calibration_yaml(calibration, residual_m, frames):
-    """The calibration file's text: the four keys the transformer reads, and a comment."""
+def rectified_pinhole(projection):
+    """The 3 × 3 pinhole of a camera_info's P (12 numbers) — the image image_proc rectifies into —, or
+    None for an uncalibrated camera (P zero) or a P that is no pinhole."""
+    P = np.asarray(projection, np.float64).reshape(3, 4)
+    matrix = P[:, :3]
+    if not (np.all(np.isfinite(P)) and matrix[0, 0] > 0 and matrix[1, 1] > 0 and np.allclose(matrix[2], (0, 0, 1))):
+        return None
+    return matrix.copy()
+
+
+def pose_summary(fit):
+    """One line of a PoseFit: where the camera is, and how well it fits."""
+    return ('optical centre (%.4f, %.4f, %.4f) m, %.3f° off the vertical; board corners %.3f px (%.2f mm), %d marker '
+            'sightings %.3f px RMS (%d dropped); uncertainty in the view up to %.2f mm'
+            % (tuple(fit.model.centre) + (math.degrees(fit.model.off_vertical), fit.reference_px, fit.reference_mm,
+                                          fit.sightings, fit.sightings_px, fit.dropped, fit.view_error_mm)))
+
+
+def calibration_yaml(calibration, residual_m, frames, pose=None):
+    """The calibration file's text: the four keys of the original, and with a PoseFit the camera's
+    pose (camera_pose: tycho_common.camera_model.CameraModel.to_values, and the fit's figures)."""
     header = ('# Tycho transformer calibration, %s: %d frames of the board, fit residual %.2f mm.\n'
               '# Written by tycho_transformer calibrator (roslaunch tycho_launchers transformer_calibration.launch).\n'
               % (time.strftime('%Y-%m-%d %H:%M:%S'), frames, residual_m * 1e3))
+    doc = dict(calibration._asdict())
+    if pose is not None:
+        header += ('# camera_pose: the camera\'s optical frame in the arena frame (the transformer projects through it);\n'
+                   '# the four keys above are the original\'s similarity, kept for the original\'s tools.\n')
+        doc['camera_pose'] = dict(pose.model.to_values(), fit={
+            'board_px': round(pose.reference_px, 4), 'sightings_px': round(pose.sightings_px, 4),
+            'board_mm': round(pose.reference_mm, 4), 'view_error_mm': round(pose.view_error_mm, 4),
+            'sightings': pose.sightings, 'dropped': pose.dropped})
     # PyYAML writes floats so that YAML 1.1 (rosparam) reads them back as floats, e.g. 1.0e-05.
-    return header + yaml.safe_dump(dict(calibration._asdict()), default_flow_style=False, sort_keys=False)
+    return header + yaml.safe_dump(doc, default_flow_style=None, sort_keys=False)

@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 
+from tycho_common.board import MARKER_SIZE
 from tycho_common.checks import Problem
 from tycho_common.params import Param, ParameterError, non_negative, positive
 
-MARKER_SIZE = 0.04   # m, side of the black-bordered marker of an e-puck's tag
 
 CONFIRMATION_PARAMS = (
     Param('marker_size', MARKER_SIZE, float, 'm, side of every tag\'s black-bordered marker', positive),

@@ -1,7 +1,11 @@
-"""What the transformer computes: tag poses in the arena frame from pixel corners (the original's formula).
+"""What the transformer computes: tag poses in the arena frame from pixel corners, through the camera.
 
-Per corner (u, v): flip x (u' = −u, a rotation of π about the camera's y axis, so that z points up
-like the arena's), translate by the calibration offsets, scale to metres, rotate by −angular_offset.
+Two ways from a pixel to the arena's tag plane. The camera model (tycho_common.camera_model, from a
+calibration that found the camera's pose): each corner's ray meets the tag plane — exact for any
+camera pose, tilted ones too. The original's similarity (`Calibration`): flip x (u' = −u, a
+rotation of π about the camera's y axis, so that z points up like the arena's), translate by the
+calibration offsets, scale to metres, rotate by −angular_offset — exact only for a camera looking
+straight down (a 2° tilt puts the edges of the view about a centimetre off).
 A tag's position is the mean of its four corners; its yaw is the direction of its corner 0 → corner 1
 edge (the printed top edge). `top_edge` computes it from those two corners, as the original did;
 `square_fit` from all four edges of the square (the same direction for a perfect square, with half the
@@ -17,21 +21,38 @@ from tycho_common.params import Param
 from tycho_common.positions import usable_markers
 from tycho_transformer.confirmation import marker_checks
 
-Calibration = collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')
-Calibration.__doc__ = """Transformer calibration: x_offset, y_offset (px, x-negated image frame),
-angular_offset (rad), scale_factor (m/px at tag height)."""
+class Calibration(collections.namedtuple('Calibration', 'x_offset y_offset angular_offset scale_factor')):
+    """The original's transformer calibration, a similarity: x_offset, y_offset (px, x-negated image
+    frame), angular_offset (rad), scale_factor (m/px at tag height). Exact only for a camera that
+    looks straight down. Maps pixels as a tycho_common.camera_model.CameraModel does (the same three
+    methods), so that the transformer uses either."""
+    __slots__ = ()
+
+    def arena_from_pixels(self, pixels):
+        return arena_from_pixels(pixels, self)
+
+    def metres_per_pixel(self):
+        return self.scale_factor
+
+    def view(self, image_size):
+        width, height = image_size
+        return self.arena_from_pixels([[0, 0], [width, 0], [width, height], [0, height]])
+
+
 CALIBRATION_KEYS = Calibration._fields
 
 CORNER_SIGMA = 0.15   # px: standard deviation of an edge-fitted corner on the simulated default preset
 
 
-def measurement_covariance(calibration, marker_size, yaw_estimate, corner_sigma=CORNER_SIGMA):
-    """Covariance (9 numbers: row-major 3 × 3 of x, y, yaw) of one tag pose from this camera, for
-    corners with independent errors of `corner_sigma` px: the centre is the mean of four corners;
-    the yaw is the direction of one edge (top_edge) or the mean of four (square_fit), over a side of
-    marker_size / scale_factor px. A camera with smaller pixels measures better, and says so."""
-    position = (corner_sigma * calibration.scale_factor / 2.0) ** 2
-    side = marker_size / calibration.scale_factor
+def measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma=CORNER_SIGMA):
+    """Covariance (9 numbers: row-major 3 × 3 of x, y, yaw) of one tag pose from `camera` (a
+    Calibration or a CameraModel), for corners with independent errors of `corner_sigma` px: the centre
+    is the mean of four corners; the yaw is the direction of one edge (top_edge) or the mean of four
+    (square_fit), over a side of marker_size / metres per pixel px. A camera with smaller pixels
+    measures better, and says so."""
+    metres_per_pixel = camera.metres_per_pixel()
+    position = (corner_sigma * metres_per_pixel / 2.0) ** 2
+    side = marker_size / metres_per_pixel
     yaw = (math.sqrt(2.0) * corner_sigma / side) ** 2 / (4.0 if yaw_estimate == 'square_fit' else 1.0)
     return (position, 0.0, 0.0, 0.0, position, 0.0, 0.0, 0.0, yaw)
 
@@ -51,6 +72,32 @@ SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read trac
                                '(tycho_msgs/MarkerCorners, sub-pixel); false: tracker/positions_stamped (whole '
                                'pixels, the original)')
 
+class CameraGeometry(object):
+    """What a transformer maps with: its camera (a Calibration or a CameraModel), the line that says
+    which, and the covariance every pose of this camera gets (planar: 3 × 3 of x, y, yaw; full: 6 × 6)."""
+
+    def __init__(self, camera, description, marker_size, yaw_estimate, corner_sigma):
+        self.camera, self.description = camera, description
+        self.planar = measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma)
+        self.covariance = pose_covariance(self.planar)
+
+    def intrinsics_problem(self, projection, size):
+        """Why images with camera_info `projection` (P, 12 numbers) and `size` are not those the camera
+        model was calibrated on (focal lengths or principal point 0.5 px apart, another size), or None."""
+        model = getattr(self.camera, 'matrix', None)
+        if model is None:
+            return None
+        ours = (model[0, 0], model[1, 1], model[0, 2], model[1, 2])
+        theirs = (projection[0], projection[5], projection[2], projection[6])
+        if tuple(size) == self.camera.size and max(abs(a - b) for a, b in zip(ours, theirs)) <= 0.5:
+            return None
+        return Problem('camera_info differs from the calibration',
+                       'camera_info (%d x %d, fx %.1f fy %.1f cx %.1f cy %.1f) is not the camera the calibration '
+                       'found (%d x %d, fx %.1f fy %.1f cx %.1f cy %.1f): the intrinsics changed since; poses are '
+                       'off until the transformer calibration is run again'
+                       % (tuple(size) + tuple(theirs) + tuple(self.camera.size) + ours))
+
+
 TagPose = collections.namedtuple('TagPose', 'tag_id x y yaw')
 YAW_ESTIMATES = ('top_edge', 'square_fit')
 
@@ -64,9 +111,11 @@ def arena_from_pixels(pixels, calibration):
     return np.stack([a * c + b * s, -a * s + b * c], axis=-1)
 
 
-def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
-    """[TagPose] of markers `ids` with pixel `corners` (n, 4, 2), in the arena frame."""
-    arena = arena_from_pixels(corners, calibration)
+def tag_poses(ids, corners, camera, yaw_estimate='top_edge'):
+    """[TagPose] of markers `ids` with pixel `corners` (n, 4, 2), in the arena frame, through `camera`
+    (a Calibration or a CameraModel). A marker's corners on the tag plane are exact for a camera
+    model, so their mean is the tag's centre."""
+    arena = camera.arena_from_pixels(np.asarray(corners, np.float64).reshape(-1, 4, 2))
     centres = arena.mean(axis=1)
     c0, c1, c2, c3 = (arena[:, k] for k in range(4))
     direction = c1 - c0
@@ -79,7 +128,7 @@ def tag_poses(ids, corners, calibration, yaw_estimate='top_edge'):
             for i, (x, y), yaw in zip(ids, centres, yaws)]
 
 
-def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='top_edge', tag_size=None):
+def frame_poses(frame, camera, dictionary_size, image_size, yaw_estimate='top_edge', tag_size=None):
     """(poses, problems) of a decoded positions frame from an image of `image_size` (width, height):
     one pose per tag ID seen once whose marker is a plausible square inside the image — and, with
     `tag_size` (marker side m, tolerance), of a tag's size and not inside another marker
@@ -89,7 +138,7 @@ def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='t
     neighbour)."""
     frame, problems = usable_markers(frame, *image_size)
     if tag_size is not None:
-        keep, not_tags = marker_checks(frame.ids, arena_from_pixels(frame.corners, calibration), *tag_size)
+        keep, not_tags = marker_checks(frame.ids, camera.arena_from_pixels(frame.corners), *tag_size)
         problems += not_tags
         frame = frame._replace(ids=frame.ids[keep], corners=frame.corners[keep])
     ids = frame.ids.tolist()
@@ -104,14 +153,7 @@ def frame_poses(frame, calibration, dictionary_size, image_size, yaw_estimate='t
                                         'tag?); dropped' % (tag_id, ids.count(tag_id))))
         else:
             keep.append(index)
-    return tag_poses(frame.ids[keep], frame.corners[keep], calibration, yaw_estimate), problems
-
-
-def camera_view(calibration, image_size):
-    """(4, 2) arena coordinates of the image's corners: the outline of what the camera sees at tag
-    height, in the order of the image's top-left, top-right, bottom-right, bottom-left."""
-    width, height = image_size
-    return arena_from_pixels([[0, 0], [width, 0], [width, height], [0, height]], calibration)
+    return tag_poses(frame.ids[keep], frame.corners[keep], camera, yaw_estimate), problems
 
 
 class CalibrationError(ValueError):

@@ -1,0 +1,217 @@
+"""The camera model (projection, back-projection, its file keys) and the calibration of a camera's pose
+from the board and markers seen over the view, on tilted simulated cameras."""
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from tycho_common.board import CALIBRATION_TAG_IDS, board_corner_positions
+from tycho_common.camera_model import CameraModel, CameraModelError, quaternion_of, rotation_of
+from tycho_common.positions import PositionsFrame
+from tycho_sim.arena import load_layout, transformer_calibration_for
+from tycho_sim.world import TAG_HEIGHT, marker_corners_world
+from tycho_transformer.calibration import POSE_DEFAULTS, BoardCalibration, calibration_yaml, camera_of
+from tycho_transformer.pose_fit import fit_camera_pose
+from tycho_transformer.transform import CalibrationError, tag_poses
+
+CAMERAS = load_layout()[1]
+BOARD = board_corner_positions()
+ORIGIN = (0.03, -0.02, 0.05)          # the board's pose in the simulator's world: the arena frame
+SIZE = (1620, 1220)
+ROBOT_TAGS = [i for i in range(50) if i not in CALIBRATION_TAG_IDS]
+
+
+def world_of_arena(points):
+    c, s = math.cos(ORIGIN[2]), math.sin(ORIGIN[2])
+    out = np.array(points, np.float64)
+    out[..., :2] = out[..., :2] @ np.array([[c, -s], [s, c]]).T + ORIGIN[:2]
+    return out
+
+
+def true_model(camera):
+    """The simulated camera's CameraModel in the arena frame (the board at ORIGIN)."""
+    c, s = math.cos(ORIGIN[2]), math.sin(ORIGIN[2])
+    to_world = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    rotation = camera.rotation @ to_world
+    translation = camera.rotation @ (np.array([ORIGIN[0], ORIGIN[1], 0.0]) - camera.position)
+    return CameraModel(camera.rectified_matrix, rotation, translation, SIZE, TAG_HEIGHT)
+
+
+def angle_between(a, b):
+    return math.degrees(math.acos(min(1.0, (np.trace(a @ b.T) - 1) / 2)))
+
+
+@pytest.mark.parametrize('camera', CAMERAS, ids=lambda c: c.name)
+def test_model_projects_as_opencv_and_back_projects_onto_the_tag_plane(camera):
+    model = true_model(camera)
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.uniform(-1.4, 1.4, (60, 2)), rng.uniform(0.0, 0.3, 60)])
+    rvec, _ = cv2.Rodrigues(model.rotation)
+    expected, _ = cv2.projectPoints(points, rvec, model.translation, model.matrix, None)
+    assert np.allclose(model.project(points), expected.reshape(-1, 2), atol=1e-9)
+    assert np.allclose(model.project(points), camera.project(world_of_arena(points)), atol=1e-9)
+    plane = points.copy()
+    plane[:, 2] = TAG_HEIGHT
+    assert np.allclose(model.arena_from_pixels(model.project(plane)), plane[:, :2], atol=1e-12)
+    assert np.allclose(model.arena_from_pixels(model.project(points), points[:, 2]), points[:, :2], atol=1e-12)
+    assert math.degrees(model.off_vertical) == pytest.approx(math.degrees(math.acos(-camera.rotation[2, 2])))
+
+
+def test_quaternions_and_the_file_keys_round_trip():
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        rotation, _ = cv2.Rodrigues(rng.normal(0, 2, 3))
+        assert np.allclose(rotation_of(quaternion_of(rotation)), rotation, atol=1e-12)
+    model = true_model(CAMERAS[0])
+    again = CameraModel.from_values(model.to_values())
+    assert np.allclose(again.rotation, model.rotation, atol=1e-12)
+    assert np.allclose(again.translation, model.translation, atol=1e-12)
+    assert CameraModel.from_values(model.to_values(), tag_height=0.05).tag_height == 0.05
+    # tf's camera frame in the arena: at the optical centre, its axes the camera's.
+    position, quaternion = model.pose_in_arena()
+    assert np.allclose(position, model.centre) and np.allclose(rotation_of(quaternion), model.rotation.T, atol=1e-12)
+    assert np.allclose(world_of_arena(model.centre), CAMERAS[0].position, atol=1e-12)
+
+
+@pytest.mark.parametrize('change, message', [
+    (lambda v: v.pop('orientation'), 'no .orientation.'),
+    (lambda v: v.update(camera_matrix=[0.0] * 9), 'not a pinhole'),
+    (lambda v: v.update(orientation=[0.0, 0.0, 0.0, 0.0]), 'not a unit quaternion'),
+    (lambda v: v.update(position=[0.0, 0.0, 0.1]), 'not above it'),
+    (lambda v: v.update(orientation=[0.0, 0.0, 0.0, 1.0]), 'off the vertical'),   # looking up
+    (lambda v: v.update(position='here'), 'camera_pose'),
+])
+def test_unusable_camera_poses_are_refused_with_what_is_wrong(change, message):
+    values = true_model(CAMERAS[2]).to_values()
+    change(values)
+    with pytest.raises(CameraModelError, match=message):
+        CameraModel.from_values(values)
+    file_values = dict(transformer_calibration_for(CAMERAS[2], ORIGIN), camera_pose=values)
+    with pytest.raises(CalibrationError, match='transformer_calibration.launch'):
+        camera_of(file_values, 'c.yaml')
+
+
+def test_an_old_file_without_a_pose_is_the_similarity_and_says_so():
+    values = transformer_calibration_for(CAMERAS[0], ORIGIN)
+    camera, description = camera_of(values, 'old.yaml')
+    assert tuple(camera) == tuple(values[k] for k in ('x_offset', 'y_offset', 'angular_offset', 'scale_factor'))
+    assert 'no camera_pose in old.yaml' in description and 'straight down' in description
+    with_pose = dict(values, camera_pose=true_model(CAMERAS[0]).to_values())
+    assert isinstance(camera_of(with_pose, 'new.yaml')[0], CameraModel)
+    assert 'use_camera_pose is false' in camera_of(with_pose, 'new.yaml', use_pose=False)[1]
+
+
+def test_the_model_is_exact_where_the_similarity_is_centimetres_off():
+    camera = CAMERAS[2]
+    model, similarity = true_model(camera), camera_of(transformer_calibration_for(camera, ORIGIN), 's')[0]
+    ids, corners, truth = [], [], []
+    for k, (x, y) in enumerate([(1.2, 1.2), (-1.3, 1.1), (0.0, 0.0), (1.3, -1.25)]):
+        world = world_of_arena(marker_corners_world(x, y, 0.4))
+        ids.append(k)
+        corners.append(camera.project(world))
+        truth.append((x, y))
+    exact = [(p.x, p.y) for p in tag_poses(ids, np.array(corners), model)]
+    similar = [(p.x, p.y) for p in tag_poses(ids, np.array(corners), similarity)]
+    assert np.abs(np.array(exact) - truth).max() < 1e-9
+    assert np.hypot(*(np.array(similar) - truth).T).max() > 3e-3
+
+
+def synthetic_views(camera, rng, frames=120, sightings=20, noise=0.1, where=None):
+    """PositionsFrames of the board at ORIGIN plus `sightings` markers per frame (tags not on the board,
+    at random places in the view, or `where`), corners with `noise` px."""
+    model = true_model(camera)
+    board = model.project(BOARD).reshape(9, 4, 2)
+    out = []
+    for _ in range(frames):
+        ids, corners = list(CALIBRATION_TAG_IDS), list(board + rng.normal(0, noise, board.shape))
+        while len(ids) < 9 + sightings:
+            x, y = rng.uniform(-1.5, 1.5, 2) if where is None else where(rng)
+            if math.hypot(x, y) < 0.35:
+                continue
+            pixels = model.project(marker_corners_world(x, y, rng.uniform(-math.pi, math.pi)))
+            if camera.sees(pixels, 2):
+                ids.append(ROBOT_TAGS[len(ids) - 9])
+                corners.append(pixels + rng.normal(0, noise, (4, 2)))
+        out.append(PositionsFrame(1, 0, np.array(ids), np.array(corners)))
+    return out
+
+
+def calibrate(camera, frames, settings=POSE_DEFAULTS):
+    board = BoardCalibration(frames=30, pose=settings)
+    board.set_intrinsics(camera.rectified_matrix, SIZE)
+    for frame in frames:
+        board.add(frame)
+    return board
+
+
+@pytest.mark.parametrize('camera', CAMERAS, ids=lambda c: c.name)
+def test_the_pose_from_the_board_and_markers_over_the_view_is_the_cameras(camera):
+    board = calibrate(camera, synthetic_views(camera, np.random.default_rng(5)))
+    assert board.complete
+    calibration, residual, fit, problem = board.result()
+    assert problem is None, problem
+    truth = true_model(camera)
+    position_error = np.linalg.norm(fit.model.centre - truth.centre)
+    angle = angle_between(fit.model.rotation, truth.rotation)
+    grid = np.array([[u, v] for u in np.linspace(0, SIZE[0] - 1, 9) for v in np.linspace(0, SIZE[1] - 1, 9)])
+    view_error = np.hypot(*(fit.model.arena_from_pixels(grid) - truth.arena_from_pixels(grid)).T).max()
+    print('%s: position %.2f mm, orientation %.4f deg, worst in the view %.2f mm (predicted 1-sigma %.2f)'
+          % (camera.name, position_error * 1e3, angle, view_error * 1e3, fit.view_error_mm))
+    assert position_error < 2e-3 and angle < 0.05 and view_error < 1e-3
+    assert 0.05 < fit.reference_px < 0.25 and 0.05 < fit.sightings_px < 0.25
+    text = calibration_yaml(calibration, residual, 30, fit)
+    import yaml
+    written = yaml.safe_load(text)
+    assert set(written) >= {'x_offset', 'y_offset', 'angular_offset', 'scale_factor', 'camera_pose'}
+    model, description = camera_of(written, 'c.yaml')
+    assert np.allclose(model.rotation, fit.model.rotation) and 'camera model' in description
+
+
+def test_the_board_alone_or_markers_in_one_corner_are_refused_with_the_empty_cells():
+    camera = CAMERAS[0]
+    alone = calibrate(camera, synthetic_views(camera, np.random.default_rng(6), sightings=0))
+    assert not alone.complete
+    problem = alone.result()[3]
+    assert problem.kind == 'calibration coverage' and 'top left' in problem.text
+    corner = calibrate(camera, synthetic_views(camera, np.random.default_rng(7), frames=60,
+                                               where=lambda rng: rng.uniform(-0.95, -0.55, 2)))
+    assert not corner.complete and corner.result()[3].kind == 'calibration coverage'
+
+
+def test_a_mirrored_image_and_a_wrong_marker_size_are_refused():
+    camera = CAMERAS[1]
+    frames = synthetic_views(camera, np.random.default_rng(8))
+    # A mirrored image (a camera driver's flip) shows a board no similarity matches: no view is taken.
+    mirrored = calibrate(camera, [f._replace(corners=f.corners * (-1.0, 1.0) + (SIZE[0] - 1, 0.0)) for f in frames])
+    assert mirrored.views == [] and mirrored.result()[3] is not None
+    wrong_size = calibrate(camera, frames, POSE_DEFAULTS._replace(marker_size=0.05))
+    problem = wrong_size.result()[3]
+    assert problem.kind == 'calibration reprojection' and 'marker size 0.050' in problem.text
+
+
+def test_without_intrinsics_only_the_similarity_is_calibrated():
+    camera = CAMERAS[2]
+    board = BoardCalibration(frames=30, pose=POSE_DEFAULTS)
+    board.set_intrinsics(None, SIZE)
+    for frame in synthetic_views(camera, np.random.default_rng(9), sightings=0):
+        board.add(frame)
+    assert board.complete and board.result()[2:] == (None, None)
+
+
+def test_fit_on_noisy_corners_directly():
+    camera = CAMERAS[2]
+    rng = np.random.default_rng(10)
+    model = true_model(camera)
+    reference = np.tile(BOARD, (30, 1))
+    pixels = model.project(reference) + rng.normal(0, 0.1, (len(reference), 2))
+    squares = []
+    while len(squares) < 600:
+        corners = model.project(marker_corners_world(*rng.uniform(-1.5, 1.5, 2), rng.uniform(-3, 3)))
+        if camera.sees(corners, 2):
+            squares.append(corners + rng.normal(0, 0.1, (4, 2)))
+    squares[5][2] += 6.0      # a corner 6 px off (a half-hidden marker): dropped
+    fit = fit_camera_pose(model.matrix, SIZE, TAG_HEIGHT, reference, pixels, np.array(squares), 0.04)
+    assert fit.dropped >= 1 and fit.sightings == 600 - fit.dropped
+    assert np.linalg.norm(fit.model.centre - model.centre) < 2e-3
+    assert angle_between(fit.model.rotation, model.rotation) < 0.05

@@ -3,14 +3,16 @@ accuracy against ground truth."""
 import math
 import os
 
+import numpy as np
 import pytest
 import yaml
 
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
+from tycho_common.camera_model import CameraModel
 from tycho_common.probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
-from tycho_sim.world import arena_to_world, marker_corners_world
+from tycho_sim.world import TAG_HEIGHT, arena_to_world, marker_corners_world
 from tycho_common.positions import frame_of_message, usable_markers
 from tycho_tracker.regions import frames_to_find
 from tycho_tracker.tracker import DEFAULTS
@@ -28,12 +30,20 @@ def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibr
         path = os.path.join(calibration_dir, '%s_transformer.yaml' % camera.name)
         assert os.path.exists(path), path
         fitted = yaml.safe_load(open(path))
+        # The original's keys: the similarity a perfect board calibration fits.
         truth = transformer_calibration_for(camera, ARENA_ORIGIN)
         angle_error = math.degrees(abs(math.remainder(fitted['angular_offset'] - truth['angular_offset'],
                                                       2 * math.pi)))
         scale_error = abs(fitted['scale_factor'] / truth['scale_factor'] - 1)
-        print('%s: angle error %.4f deg, scale error %.4f %%' % (camera.name, angle_error, scale_error * 100))
+        # The camera's pose, against the simulator's tilted camera.
+        model, true_model = CameraModel.from_values(fitted['camera_pose']), camera.model_in_arena(ARENA_ORIGIN, TAG_HEIGHT)
+        position_error = np.linalg.norm(model.centre - true_model.centre)
+        turn = math.degrees(math.acos(min(1.0, (np.trace(model.rotation @ true_model.rotation.T) - 1) / 2)))
+        print('%s: similarity angle error %.4f deg, scale error %.4f %%; camera pose %.2f mm and %.4f deg off '
+              '(fit: %s)' % (camera.name, angle_error, scale_error * 100, position_error * 1e3, turn,
+                             fitted['camera_pose']['fit']))
         assert angle_error < 0.1 and scale_error < 0.001
+        assert position_error < 2e-3 and turn < 0.05
 
 
 @pytest.mark.parametrize('realism', ['clean', 'default'])
@@ -99,7 +109,7 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         if missed:
             print('  missed: %s' % '; '.join(missed[:10]))
         assert len(frames) > 30 and unmatched == 0
-        assert p95(positions) <= 3e-3
+        assert p95(positions) <= 1.5e-3      # the camera model (the similarity: centimetres on tilted cameras)
         # Through the Bayer mosaic and image_proc's demosaicing and resampling, corners scatter by
         # ~0.1 px and a 2.7 px cell now and then reads wrong, even on clean images (misses print above).
         assert math.degrees(p95(yaws)) <= 1.3

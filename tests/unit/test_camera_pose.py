@@ -1,12 +1,13 @@
 """The camera model (projection, back-projection, its file keys) and the calibration of a camera's pose
-from the board and markers seen over the view, on tilted simulated cameras."""
+from the board at the arena origin and laid down over the view, on tilted simulated cameras."""
 import math
 
 import cv2
 import numpy as np
 import pytest
+import yaml
 
-from tycho_common.board import CALIBRATION_TAG_IDS, board_corner_positions
+from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.camera_model import CameraModel, CameraModelError, quaternion_of, rotation_of
 from tycho_common.positions import PositionsFrame
 from tycho_sim.arena import load_layout, transformer_calibration_for
@@ -16,10 +17,8 @@ from tycho_transformer.pose_fit import fit_camera_pose
 from tycho_transformer.transform import CalibrationError, tag_poses
 
 CAMERAS = load_layout()[1]
-BOARD = board_corner_positions()
 ORIGIN = (0.03, -0.02, 0.05)          # the board's pose in the simulator's world: the arena frame
 SIZE = (1620, 1220)
-ROBOT_TAGS = [i for i in range(50) if i not in CALIBRATION_TAG_IDS]
 
 
 def world_of_arena(points):
@@ -30,12 +29,7 @@ def world_of_arena(points):
 
 
 def true_model(camera):
-    """The simulated camera's CameraModel in the arena frame (the board at ORIGIN)."""
-    c, s = math.cos(ORIGIN[2]), math.sin(ORIGIN[2])
-    to_world = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    rotation = camera.rotation @ to_world
-    translation = camera.rotation @ (np.array([ORIGIN[0], ORIGIN[1], 0.0]) - camera.position)
-    return CameraModel(camera.rectified_matrix, rotation, translation, SIZE, TAG_HEIGHT)
+    return camera.model_in_arena(ORIGIN, TAG_HEIGHT)
 
 
 def angle_between(a, b):
@@ -117,24 +111,40 @@ def test_the_model_is_exact_where_the_similarity_is_centimetres_off():
     assert np.hypot(*(np.array(similar) - truth).T).max() > 3e-3
 
 
-def synthetic_views(camera, rng, frames=120, sightings=20, noise=0.1, where=None):
-    """PositionsFrames of the board at ORIGIN plus `sightings` markers per frame (tags not on the board,
-    at random places in the view, or `where`), corners with `noise` px."""
+def shrunk(corners, rng, by=0.3, noise=0.1):
+    """Corners (…, 4, 2) as a detector finds them: `by` px inside the true ones, plus noise."""
+    centre = corners.mean(axis=-2, keepdims=True)
+    inward = (centre - corners) / np.linalg.norm(centre - corners, axis=-1, keepdims=True)
+    return corners + by * inward + rng.normal(0, noise, corners.shape)
+
+
+def board_frame(model, rng, x=0.0, y=0.0, yaw=0.0):
+    """A PositionsFrame of the board at arena pose (x, y, yaw) as `model` sees it."""
+    positions = board_tag_positions()
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = [model.project(marker_corners_world(x + c * positions[i][0] - s * positions[i][1],
+                                                   y + s * positions[i][0] + c * positions[i][1], yaw))
+               for i in CALIBRATION_TAG_IDS]
+    return PositionsFrame(1, 0, np.array(CALIBRATION_TAG_IDS), shrunk(np.array(corners), rng))
+
+
+def tour(camera, rng, places, reference_frames=30, frames_per_place=10, where=None):
+    """The frames of a board tour: still at the arena origin, then still at `places` random places
+    in the view (or where(rng) gives), with a frame of the board being carried between two."""
     model = true_model(camera)
-    board = model.project(BOARD).reshape(9, 4, 2)
-    out = []
-    for _ in range(frames):
-        ids, corners = list(CALIBRATION_TAG_IDS), list(board + rng.normal(0, noise, board.shape))
-        while len(ids) < 9 + sightings:
-            x, y = rng.uniform(-1.5, 1.5, 2) if where is None else where(rng)
-            if math.hypot(x, y) < 0.35:
-                continue
-            pixels = model.project(marker_corners_world(x, y, rng.uniform(-math.pi, math.pi)))
-            if camera.sees(pixels, 2):
-                ids.append(ROBOT_TAGS[len(ids) - 9])
-                corners.append(pixels + rng.normal(0, noise, (4, 2)))
-        out.append(PositionsFrame(1, 0, np.array(ids), np.array(corners)))
-    return out
+    frames = [board_frame(model, rng) for _ in range(reference_frames)]
+    done = 0
+    while done < places:
+        x, y = rng.uniform(-1.6, 1.6, 2) if where is None else where(rng)
+        yaw = rng.uniform(-0.5, 0.5)
+        first = board_frame(model, rng, x, y, yaw)
+        if math.hypot(x, y) < 0.3 or not all(camera.sees(c, 4) for c in first.corners):
+            continue
+        frames.append(PositionsFrame(1, 0, np.array([38, 17]), first.corners[:2]))   # carried: partly in view
+        frames += [first] + [board_frame(model, rng, x, y, yaw) for _ in range(frames_per_place - 1)]
+        done += 1
+    frames.append(PositionsFrame(1, 0, np.zeros(0, int), np.zeros((0, 4, 2))))
+    return frames
 
 
 def calibrate(camera, frames, settings=POSE_DEFAULTS):
@@ -145,73 +155,104 @@ def calibrate(camera, frames, settings=POSE_DEFAULTS):
     return board
 
 
+def view_error(model, truth):
+    """Largest distance (m) on the tag plane between where two models put a grid of the image."""
+    grid = np.array([[u, v] for u in np.linspace(0, SIZE[0] - 1, 9) for v in np.linspace(0, SIZE[1] - 1, 9)])
+    return np.hypot(*(model.arena_from_pixels(grid) - truth.arena_from_pixels(grid)).T).max()
+
+
 @pytest.mark.parametrize('camera', CAMERAS, ids=lambda c: c.name)
-def test_the_pose_from_the_board_and_markers_over_the_view_is_the_cameras(camera):
-    board = calibrate(camera, synthetic_views(camera, np.random.default_rng(5)))
+def test_the_pose_from_the_board_at_the_origin_and_laid_down_over_the_view_is_the_cameras(camera):
+    board = calibrate(camera, tour(camera, np.random.default_rng(5), 12))
     assert board.complete
     calibration, residual, fit, problem = board.result()
     assert problem is None, problem
     truth = true_model(camera)
     position_error = np.linalg.norm(fit.model.centre - truth.centre)
     angle = angle_between(fit.model.rotation, truth.rotation)
-    grid = np.array([[u, v] for u in np.linspace(0, SIZE[0] - 1, 9) for v in np.linspace(0, SIZE[1] - 1, 9)])
-    view_error = np.hypot(*(fit.model.arena_from_pixels(grid) - truth.arena_from_pixels(grid)).T).max()
+    worst = view_error(fit.model, truth)
     print('%s: position %.2f mm, orientation %.4f deg, worst in the view %.2f mm (predicted 1-sigma %.2f)'
-          % (camera.name, position_error * 1e3, angle, view_error * 1e3, fit.view_error_mm))
-    assert position_error < 2e-3 and angle < 0.05 and view_error < 1e-3
-    assert 0.05 < fit.reference_px < 0.25 and 0.05 < fit.sightings_px < 0.25
-    text = calibration_yaml(calibration, residual, 30, fit)
-    import yaml
-    written = yaml.safe_load(text)
+          % (camera.name, position_error * 1e3, angle, worst * 1e3, fit.view_error_mm))
+    assert position_error < 2e-3 and angle < 0.05 and worst < 0.5e-3
+    assert 0.01 < fit.reference_px < 0.1 and 0.01 < fit.placements_px < 0.1 and fit.placements == 12
+    written = yaml.safe_load(calibration_yaml(calibration, residual, 30, fit))
     assert set(written) >= {'x_offset', 'y_offset', 'angular_offset', 'scale_factor', 'camera_pose'}
     model, description = camera_of(written, 'c.yaml')
     assert np.allclose(model.rotation, fit.model.rotation) and 'camera model' in description
 
 
-def test_the_board_alone_or_markers_in_one_corner_are_refused_with_the_empty_cells():
+def test_the_board_at_one_place_or_laid_down_in_one_corner_is_refused_with_the_empty_cells():
     camera = CAMERAS[0]
-    alone = calibrate(camera, synthetic_views(camera, np.random.default_rng(6), sightings=0))
+    alone = calibrate(camera, tour(camera, np.random.default_rng(6), 0))
     assert not alone.complete
     problem = alone.result()[3]
     assert problem.kind == 'calibration coverage' and 'top left' in problem.text
-    corner = calibrate(camera, synthetic_views(camera, np.random.default_rng(7), frames=60,
-                                               where=lambda rng: rng.uniform(-0.95, -0.55, 2)))
+    corner = calibrate(camera, tour(camera, np.random.default_rng(7), 8, where=lambda rng: rng.uniform(-1.2, -0.9, 2)))
     assert not corner.complete and corner.result()[3].kind == 'calibration coverage'
 
 
-def test_a_mirrored_image_and_a_wrong_marker_size_are_refused():
+def test_the_reference_is_one_spell_of_the_board_lying_still():
+    camera = CAMERAS[2]
+    rng = np.random.default_rng(8)
+    model = true_model(camera)
+    board = BoardCalibration(frames=30, pose=POSE_DEFAULTS)
+    board.set_intrinsics(camera.rectified_matrix, SIZE)
+    for _ in range(20):                       # 20 frames at one place, then moved: not the arena frame
+        board.add(board_frame(model, rng, 0.5, 0.4, 0.2))
+    for _ in range(30):
+        board.add(board_frame(model, rng))
+    assert board.reference_done and np.allclose(board.reference[0], model.project(
+        np.column_stack([[board_tag_positions()[i] for i in CALIBRATION_TAG_IDS], np.full(9, TAG_HEIGHT)])), atol=0.3)
+
+
+def test_a_mirrored_image_is_refused():
     camera = CAMERAS[1]
-    frames = synthetic_views(camera, np.random.default_rng(8))
+    frames = tour(camera, np.random.default_rng(9), 12)
     # A mirrored image (a camera driver's flip) shows a board no similarity matches: no view is taken.
     mirrored = calibrate(camera, [f._replace(corners=f.corners * (-1.0, 1.0) + (SIZE[0] - 1, 0.0)) for f in frames])
     assert mirrored.views == [] and mirrored.result()[3] is not None
-    wrong_size = calibrate(camera, frames, POSE_DEFAULTS._replace(marker_size=0.05))
-    problem = wrong_size.result()[3]
-    assert problem.kind == 'calibration reprojection' and 'marker size 0.050' in problem.text
+
+
+def test_a_pose_that_does_not_fit_is_refused():
+    camera = CAMERAS[1]
+    frames = tour(camera, np.random.default_rng(10), 12)
+    # A wrong pinhole (camera_info of another camera, or of the raw image): the centres cannot fit.
+    board = BoardCalibration(frames=30, pose=POSE_DEFAULTS)
+    wrong = camera.rectified_matrix.copy()
+    wrong[0, 2] += 120.0
+    wrong[0, 0] *= 0.9
+    board.set_intrinsics(wrong, SIZE)
+    for frame in frames:
+        board.add(frame)
+    problem = board.result()[3]
+    assert problem.kind in ('calibration reprojection', 'calibration uncertain'), problem
 
 
 def test_without_intrinsics_only_the_similarity_is_calibrated():
     camera = CAMERAS[2]
     board = BoardCalibration(frames=30, pose=POSE_DEFAULTS)
     board.set_intrinsics(None, SIZE)
-    for frame in synthetic_views(camera, np.random.default_rng(9), sightings=0):
+    for frame in tour(camera, np.random.default_rng(11), 0):
         board.add(frame)
     assert board.complete and board.result()[2:] == (None, None)
 
 
-def test_fit_on_noisy_corners_directly():
+def test_fit_on_noisy_centres_directly():
     camera = CAMERAS[2]
-    rng = np.random.default_rng(10)
+    rng = np.random.default_rng(12)
     model = true_model(camera)
-    reference = np.tile(BOARD, (30, 1))
-    pixels = model.project(reference) + rng.normal(0, 0.1, (len(reference), 2))
-    squares = []
-    while len(squares) < 600:
-        corners = model.project(marker_corners_world(*rng.uniform(-1.5, 1.5, 2), rng.uniform(-3, 3)))
-        if camera.sees(corners, 2):
-            squares.append(corners + rng.normal(0, 0.1, (4, 2)))
-    squares[5][2] += 6.0      # a corner 6 px off (a half-hidden marker): dropped
-    fit = fit_camera_pose(model.matrix, SIZE, TAG_HEIGHT, reference, pixels, np.array(squares), 0.04)
-    assert fit.dropped >= 1 and fit.sightings == 600 - fit.dropped
+    local = np.array([board_tag_positions()[i] for i in CALIBRATION_TAG_IDS])
+    points = np.column_stack([local, np.full(9, TAG_HEIGHT)])
+    reference = model.project(points) + rng.normal(0, 0.03, (9, 2))
+    placements = []
+    while len(placements) < 10:
+        x, y, yaw = rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-3, 3)
+        c, s = math.cos(yaw), math.sin(yaw)
+        placed = model.project(np.column_stack([local @ np.array([[c, s], [-s, c]]) + (x, y), np.full(9, TAG_HEIGHT)]))
+        if camera.sees(placed, 20):
+            placements.append(placed + rng.normal(0, 0.03, (9, 2)))
+    fit = fit_camera_pose(model.matrix, SIZE, TAG_HEIGHT, TAG_HEIGHT, points, reference, np.array(placements), local)
+    assert fit.placements == 10 and fit.placements_px < 0.06
     assert np.linalg.norm(fit.model.centre - model.centre) < 2e-3
     assert angle_between(fit.model.rotation, model.rotation) < 0.05
+    assert view_error(fit.model, model) < 0.5e-3

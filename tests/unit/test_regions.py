@@ -7,7 +7,7 @@ import yaml
 from tycho_sim.arena import Arena
 from tycho_common.aruco import MarkerDetector, marker_image
 from tycho_tracker.regions import (ALL, FIRST, OTHERS, RegionSearch, detect_in_mosaic, detect_in_regions, frames_to_find,
-                                   mosaic_layout)
+                                   mosaic_layout, one_per_place)
 from tycho_tracker.tracker import DEFAULTS, MarkerTracker, window_split
 
 PIPELINE_DETECTOR = __import__('os').path.join(
@@ -151,3 +151,15 @@ def test_same_detections_as_the_full_frame_search_entering_leaving_and_reappeari
     # Corners as precise as the full search's (the region search's one-window first pass can start the
     # edge fit from other contour corners: the same precision, not the same digits).
     assert len(last_full) > 10 and p95_regions <= p95_full + 0.01 and max(errors_regions) < 0.25
+
+
+def test_a_marker_found_under_two_ids_is_kept_once_as_the_tracked_one_or_not_at_all():
+    square = np.array([[[0, 0], [16, 0], [16, 16], [0, 16]]], np.float32)
+    corners = np.concatenate([square + 100, square + 100.1, square + 300])   # 12 and 37 at one place
+    ids = np.array([12, 37, 5])
+    kept_ids, kept = one_per_place(ids, corners, tracked={12, 5})
+    assert kept_ids.tolist() == [12, 5] and np.array_equal(kept, corners[[0, 2]])
+    assert one_per_place(ids, corners, tracked={5})[0].tolist() == [5]          # nothing says which
+    assert one_per_place(ids, corners, tracked={12, 37, 5})[0].tolist() == [5]
+    neighbours = np.concatenate([square + 100, square + 120])                   # two tags side by side
+    assert one_per_place(np.array([1, 2]), neighbours, tracked=set())[0].tolist() == [1, 2]

@@ -15,6 +15,8 @@
   <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <param name="crop" value="false"/>
+    <!-- The whole image every frame: the board is laid down at a new place every second or two. -->
+    <param name="search" value="full"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
   <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen" clear_params="true">

@@ -7,7 +7,7 @@ Header header
 uint32 width
 uint32 height
 # Per marker its ID and its four corners, 8 numbers per marker: x0 y0 x1 y1 x2 y2 x3 y3 in px (image
-# coordinates, origin at the top left corner of the top left pixel), in OpenCV's order: the printed
+# coordinates, pixel centres at integers: the top left pixel's centre is (0, 0)), in OpenCV's order: the printed
 # marker's top left, top right, bottom right and bottom left corners.
 uint32[] ids
 float64[] corners

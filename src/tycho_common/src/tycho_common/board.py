@@ -37,10 +37,3 @@ def board_tag_positions(grid_dim=GRID_DIM):
         positions[tag_id] = (grid_dim * math.cos(angle), grid_dim * math.sin(angle))
     return positions
 
-
-def board_corner_positions(grid_dim=GRID_DIM, side=MARKER_SIZE, height=BOARD_HEIGHT):
-    """(36, 3) arena coordinates of the board's marker corners, tag after tag in CALIBRATION_TAG_IDS
-    order, each tag's corners in OpenCV's order (the board at the arena origin, turned 0)."""
-    positions = board_tag_positions(grid_dim)
-    corners = np.concatenate([marker_corners_local(side) + positions[i] for i in CALIBRATION_TAG_IDS])
-    return np.column_stack([corners, np.full(len(corners), float(height))])

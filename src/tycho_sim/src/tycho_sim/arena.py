@@ -73,7 +73,7 @@ class Arena(object):
             self.scene = CheckerboardTour(self.cameras, seed, checkerboard_camera)
             renderer = CheckerboardRenderer
         else:
-            self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin)
+            self.scene = build_scene(scenario, self.area_size, list(robot_ids), seed, arena_origin, self.cameras)
             renderer = CameraRenderer
         self.renderers = [renderer(cam, realism, seed * 1000 + i, output=camera_output)
                           for i, cam in enumerate(self.cameras)]

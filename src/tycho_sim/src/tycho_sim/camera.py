@@ -16,6 +16,7 @@ import os
 import numpy as np
 import yaml
 
+from tycho_common.camera_model import CameraModel
 from tycho_common.files import write_atomically
 from tycho_sim.lens import Lens
 
@@ -168,6 +169,16 @@ class Camera(object):
         pixels = np.asarray(pixels, np.float64)
         xy = apply_homography(np.linalg.inv(self.world_to_pixel_homography(height)), pixels)
         return np.concatenate([xy, np.full(xy.shape[:-1] + (1,), float(height))], axis=-1)
+
+    def model_in_arena(self, arena_origin, tag_height):
+        """The CameraModel a perfect calibration finds: this camera's rectified pinhole and pose in
+        the arena frame of a board at `arena_origin` (x, y, yaw in the world)."""
+        ox, oy, oyaw = arena_origin
+        c, s = math.cos(oyaw), math.sin(oyaw)
+        arena_to_world = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rotation = self.rotation @ arena_to_world
+        translation = self.rotation @ (np.array([ox, oy, 0.0]) - self.position)
+        return CameraModel(self.rectified_matrix, rotation, translation, (self.width, self.height), tag_height)
 
     def sees(self, pixels, margin=0.0):
         """Whether every pixel of `pixels` (…, 2) lies inside the image, `margin` px from the edge."""

@@ -145,11 +145,10 @@ class RandomWalk(object):
 
     PAUSE_SHARE = 0.2
 
-    def __init__(self, area_size, seed, max_speed=MAX_SPEED, keep_out=()):
+    def __init__(self, area_size, seed, max_speed=MAX_SPEED):
         self.half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
         self.rng = np.random.default_rng(seed)
         self.max_speed = max_speed
-        self.keep_out = list(keep_out)     # (x, y, radius) the robots stay out of, as if it were a wall
         self.plans = {}
 
     def _new_plan(self, blocked, after_pause=False):
@@ -182,8 +181,7 @@ class RandomWalk(object):
             target = positions[index] + speed * dt * np.array([math.cos(yaw), math.sin(yaw)])
             others = np.delete(positions, index, axis=0)
             free = np.all(np.abs(target) <= self.half) and (
-                len(others) == 0 or np.min(np.hypot(*(others - target).T)) >= min_distance) and all(
-                math.hypot(target[0] - x, target[1] - y) >= r + EPUCK_RADIUS + ROBOT_CLEARANCE for x, y, r in self.keep_out)
+                len(others) == 0 or np.min(np.hypot(*(others - target).T)) >= min_distance)
             if not free:
                 # Turn on the spot, and keep turning for a while before trying a new run.
                 target = positions[index]
@@ -195,15 +193,66 @@ class RandomWalk(object):
             positions[index] = target
 
 
-class BoardStands(object):
-    """The first body (the calibration board) stands still; `motion` moves the others."""
+class BoardTour(object):
+    """The calibration board as a person handles it: standing at `origin` (the arena frame) for
+    REFERENCE_HOLD s, then laid down for PLACEMENT_HOLD s at each of `placements` (x, y, yaw in the
+    world) in turn, carried between them at CARRY_SPEED; back to the origin, and again."""
 
-    def __init__(self, motion):
-        self.motion = motion
+    REFERENCE_HOLD = 3.0
+    PLACEMENT_HOLD = 0.8
+    CARRY_SPEED = 1.5
+
+    def __init__(self, origin, placements):
+        self.segments = []       # (start, end, pose at start, pose at end)
+        t, here = 0.0, tuple(origin)
+        for target, hold in [(tuple(origin), self.REFERENCE_HOLD)] + [(tuple(p), self.PLACEMENT_HOLD) for p in placements]:
+            carry = math.hypot(target[0] - here[0], target[1] - here[1]) / self.CARRY_SPEED
+            if carry > 0:
+                self.segments.append((t, t + carry, here, target))
+                t += carry
+            self.segments.append((t, t + hold, target, target))
+            t, here = t + hold, target
+        back = math.hypot(origin[0] - here[0], origin[1] - here[1]) / self.CARRY_SPEED
+        if back > 0:
+            self.segments.append((t, t + back, here, tuple(origin)))
+            t += back
+        self.period = t
+
+    def pose(self, t):
+        t = t % self.period
+        for start, end, a, b in self.segments:
+            if t < end:
+                f = (t - start) / (end - start)
+                return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * wrap_angle(b[2] - a[2]))
+        return self.segments[-1][3]
 
     def step(self, bodies, time, dt):
-        Static().step(bodies[:1], time, dt)
-        self.motion.step(bodies[1:], time, dt)
+        for body in bodies:
+            x, y, yaw = self.pose(time + dt)
+            body.vx, body.vy = (x - body.x) / dt, (y - body.y) / dt
+            body.omega = wrap_angle(yaw - body.yaw) / dt
+            body.x, body.y, body.yaw = x, y, yaw
+
+
+def tour_placements(cameras, origin, rng, fractions=((0.15, 0.2), (0.5, 0.2), (0.85, 0.2), (0.85, 0.5), (0.85, 0.8),
+                                                      (0.5, 0.8), (0.15, 0.8), (0.15, 0.5))):
+    """Where the board is laid down in BoardTour: for each camera, near these fractions of its image
+    (x, y), turned as by hand, moved towards the image centre until the whole board is in view."""
+    placements = []
+    positions = board_tag_positions()
+    for camera in cameras:
+        for fx, fy in fractions:
+            yaw = origin[2] + rng.uniform(-0.4, 0.4)
+            for shrink in np.linspace(1.0, 0.0, 11):
+                u = camera.width * (0.5 + shrink * (fx - 0.5))
+                v = camera.height * (0.5 + shrink * (fy - 0.5))
+                x, y, _ = camera.unproject([u, v], TAG_HEIGHT)
+                corners = [marker_corners_world(*(np.array([x, y]) + rotation(yaw) @ positions[i]), yaw)
+                           for i in CALIBRATION_TAG_IDS]
+                if camera.sees(camera.project(np.concatenate(corners)), margin=8):
+                    placements.append((float(x), float(y), float(yaw)))
+                    break
+    return placements
 
 
 class SheetPath(object):
@@ -232,17 +281,15 @@ def _epuck(tag_id, x, y, yaw):
     return Body(layers, x, y, yaw, radius=EPUCK_RADIUS)
 
 
-def place_robots(ids, area_size, rng, keep_out=()):
-    """e-pucks with `ids` at random non-overlapping poses inside the area, out of the `keep_out`
-    circles (x, y, radius)."""
+def place_robots(ids, area_size, rng):
+    """e-pucks with `ids` at random non-overlapping poses inside the area."""
     half = np.asarray(area_size, np.float64) / 2 - EPUCK_RADIUS
     min_distance = 2 * EPUCK_RADIUS + ROBOT_CLEARANCE
     placed = []
     for tag_id in ids:
         for _ in range(10000):
             x, y = rng.uniform(-half, half)
-            if all(math.hypot(x - b.x, y - b.y) >= min_distance for b in placed) and all(
-                    math.hypot(x - kx, y - ky) >= r + EPUCK_RADIUS + ROBOT_CLEARANCE for kx, ky, r in keep_out):
+            if all(math.hypot(x - b.x, y - b.y) >= min_distance for b in placed):
                 placed.append(_epuck(tag_id, x, y, rng.uniform(-math.pi, math.pi)))
                 break
         else:
@@ -261,22 +308,18 @@ def dictionary_sheet_size():
     return (DICTIONARY_COLUMNS * DICTIONARY_PITCH + 0.02, rows * DICTIONARY_PITCH + 0.02)
 
 
-def build_scene(scenario, area_size, robot_ids=(), seed=0, arena_origin=(0.0, 0.0, 0.0)):
+def build_scene(scenario, area_size, robot_ids=(), seed=0, arena_origin=(0.0, 0.0, 0.0), cameras=()):
     """The Scene of `scenario` (one of SCENARIOS but checkerboard, which moves with the cameras:
-    tycho_sim.checkerboard)."""
+    tycho_sim.checkerboard); the calibration board's tour covers the views of `cameras`."""
     rng = np.random.default_rng(seed)
     if scenario in ('robots', 'static'):
         bodies = place_robots(robot_ids, area_size, rng)
         motion = RandomWalk(area_size, seed + 1) if scenario == 'robots' else Static()
     elif scenario == 'calibration_board':
-        # The board, and the robots whose tags are not on it driving around it.
         layers = [Layer('board', None, (0.0, 0.0))]
         layers += [Layer('tag', i, board_tag_positions()[i]) for i in CALIBRATION_TAG_IDS]
-        board = Body(layers, arena_origin[0], arena_origin[1], arena_origin[2], radius=BOARD_SIZE / math.sqrt(2))
-        keep_out = [(board.x, board.y, board.radius)]
-        robots = place_robots([i for i in robot_ids if i not in CALIBRATION_TAG_IDS], area_size, rng, keep_out)
-        bodies = [board] + robots
-        motion = BoardStands(RandomWalk(area_size, seed + 1, keep_out=keep_out))
+        bodies = [Body(layers, arena_origin[0], arena_origin[1], arena_origin[2], radius=BOARD_SIZE / math.sqrt(2))]
+        motion = BoardTour(arena_origin, tour_placements(cameras, arena_origin, rng))
     elif scenario == 'dictionary':
         width, height = dictionary_sheet_size()
         rows = -(-DICTIONARY_SIZE // DICTIONARY_COLUMNS)

@@ -20,7 +20,8 @@ is searched as the full search would.
 
 The band is searched on its own; the tags' boxes outside it are copied side by side into one mosaic
 (each with a replicated border, so that no edge appears where boxes meet) and searched in one detector
-call with a cheaper detector (detect_in_regions). A tag found twice (boxes may overlap) is kept once.
+call with a cheaper detector (detect_in_regions). A tag found twice (boxes may overlap) is kept once,
+and so is a marker found at one place under two IDs (one_per_place).
 """
 import math
 
@@ -201,4 +202,26 @@ def detect_in_regions(detect, grey, band, tag_boxes, quick_detect=None, band_det
     corners = np.concatenate([np.asarray(c, np.float32).reshape(-1, 4, 2) for _, c in found])
     _, first = np.unique(ids, return_index=True)
     keep = np.sort(first)
-    return ids[keep], corners[keep]
+    return one_per_place(ids[keep], corners[keep], {tag for tag, _ in tag_boxes})
+
+
+def one_per_place(ids, corners, tracked):
+    """(ids, corners) with each marker once: two searches that overlap can decode one marker as two IDs
+    (error correction reads one of them wrong). Of two detections at one place, the ID being tracked
+    there (`tracked`) is kept; if neither or both are, both go — nothing tells which is right."""
+    if len(ids) < 2:
+        return ids, corners
+    centres = corners.mean(axis=1)
+    side = np.hypot(*(corners[:, 1] - corners[:, 0]).T)
+    close = np.hypot(*(centres[:, None] - centres[None]).transpose(2, 0, 1)) < 0.3 * np.minimum(side[:, None], side[None])
+    np.fill_diagonal(close, False)
+    drop = np.zeros(len(ids), bool)
+    for a, b in zip(*np.nonzero(np.triu(close))):
+        known = [ids[a] in tracked, ids[b] in tracked]
+        if known == [True, False]:
+            drop[b] = True
+        elif known == [False, True]:
+            drop[a] = True
+        else:
+            drop[[a, b]] = True
+    return ids[~drop], corners[~drop]

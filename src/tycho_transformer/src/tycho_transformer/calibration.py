@@ -9,10 +9,10 @@ nine tags), an angle that works for any camera rotation, scale = metres per pixe
 averaged (the angle on the circle) and the fit residual is the RMS distance, over every frame and tag,
 between the observed centres mapped to the arena and the ideal board.
 
-Camera pose: the board's corners in the frames where it stands where it stood first (the reference:
-the arena frame), and every other marker seen — robots' tags driving through the view, or the board
-carried elsewhere — as squares of known side at unknown places on the tag plane, until those cover
-the image (PoseSettings.min_cells of a 4 × 3 grid, min_sightings in all).
+Camera pose: the board's tag centres where it stood first (the reference: the arena frame), and the
+board laid down still at other places of the view, where it is not known (placements), until those
+cover the image (PoseSettings.min_cells of a 4 × 3 grid, min_placements in all); the frames while it
+is carried are not used.
 """
 import collections
 import math
@@ -25,8 +25,7 @@ import yaml
 from tycho_common.camera_model import CameraModel, CameraModelError
 from tycho_common.checks import Problem
 from tycho_common.paths import package_dir
-from tycho_common.board import (BOARD_HEIGHT, CALIBRATION_TAG_IDS, GRID_DIM, MARKER_SIZE, board_corner_positions,
-                                board_tag_positions)
+from tycho_common.board import BOARD_HEIGHT, CALIBRATION_TAG_IDS, GRID_DIM, board_tag_positions
 from tycho_transformer.pose_fit import GRID, coverage, fit_camera_pose
 from tycho_transformer.transform import Calibration, CalibrationError, arena_from_pixels, calibration_from_values
 
@@ -152,33 +151,48 @@ def residual(calibration, views, grid_dim=GRID_DIM):
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
-PoseSettings = collections.namedtuple('PoseSettings', 'board_height tag_height marker_size min_sightings min_cells '
-                                                    'max_reprojection_px max_view_error_mm')
+PoseSettings = collections.namedtuple('PoseSettings', 'board_height tag_height min_placements min_cells '
+                                                    'placement_frames max_reprojection_px max_view_error_mm')
 PoseSettings.__doc__ = """How the camera's pose is calibrated: the board's height and the tag plane's
-(m above the floor), the markers' side (m), the sightings needed and the cells of the 4 × 3 image
-grid they must cover, and the largest RMS reprojection error (px) and predicted view error (mm,
-PoseFit.view_error_mm) accepted."""
-POSE_DEFAULTS = PoseSettings(board_height=BOARD_HEIGHT, tag_height=BOARD_HEIGHT, marker_size=MARKER_SIZE,
-                             min_sightings=1500, min_cells=10, max_reprojection_px=0.5, max_view_error_mm=1.0)
-REFERENCE_SHIFT_PX = 3.0   # a board whose tags moved more than this from the first view stands elsewhere
-SIGHTING_SPACING_PX = 5.0  # a marker is a new sighting once it moved this far from its last one
+(m above the floor); the placements of the board needed (each `placement_frames` frames still) and the
+cells of the 4 × 3 image grid they must cover; the largest RMS reprojection error of the tag centres
+(px) and predicted view error (mm, PoseFit.view_error_mm) accepted."""
+POSE_DEFAULTS = PoseSettings(board_height=BOARD_HEIGHT, tag_height=BOARD_HEIGHT, min_placements=8, min_cells=8,
+                             placement_frames=8, max_reprojection_px=0.3, max_view_error_mm=0.5)
+STILL_PX = 1.5             # a board whose tag centres stay this close to where a spell began lies still
+REFERENCE_SHIFT_PX = 3.0   # a board farther than this from the reference stands elsewhere
+
+
+class StillBoard(object):
+    """The frames of one spell of the board lying still: its nine tag centres (9, 2) per frame."""
+
+    def __init__(self, centres):
+        self.frames = [centres]
+
+    def continues(self, centres):
+        return np.abs(centres - self.frames[0]).max() <= STILL_PX
+
+    def mean(self):
+        return np.mean(self.frames, axis=0)
 
 
 class BoardCalibration(object):
-    """Collects views of the board until `frames` usable ones are in — and, for the camera's pose
-    (`set_intrinsics` given a rectified pinhole), sightings of markers over the image — then gives the
-    calibration. A view whose own fit is not usable (fit_problem) is refused, so that one bad frame
-    cannot spoil the average."""
+    """Collects views of the board until `frames` usable ones are in where it stands first — and, for
+    the camera's pose (`set_intrinsics` given a rectified pinhole), the board lying still at other
+    places of the view — then gives the calibration. A view whose own fit is not usable (fit_problem)
+    is refused, so that one bad frame cannot spoil the average."""
 
     def __init__(self, frames=30, grid_dim=GRID_DIM, max_residual_m=0.005, pose=None):
         self.frames, self.grid_dim, self.max_residual_m = frames, grid_dim, max_residual_m
         self.pose = pose
-        self.views = []
-        self.board_corners = []     # the reference views' (36, 2) corners, in board_corner_positions order
-        self.sightings = []         # (4, 2) corners of every other marker
-        self.cell_counts = np.zeros(GRID[::-1], int)
-        self._last_sighting = {}    # tag ID → centre of its last sighting kept
+        self.views = []             # the reference's views: {tag id: x-negated centre}
+        self.reference = []         # the same, as (9, 2) image centres in CALIBRATION_TAG_IDS order
+        self.placements = []        # the StillBoard spells elsewhere
+        self.cells = np.zeros(GRID[::-1], bool)
         self.matrix, self.size = None, None
+        self._still = None
+        self._tried = 0             # placements the pose was last fitted with …
+        self.uncertain = None       # … and the Problem if that fit was too uncertain to stop there
 
     def set_intrinsics(self, matrix, size):
         """The rectified pinhole (3 × 3) of the images and their (width, height); None: unknown (an
@@ -191,64 +205,71 @@ class BoardCalibration(object):
         return self.pose is not None and self.matrix is not None
 
     def add(self, frame):
-        """(board tag IDs the frame lacks, Problem of a refused view or None); the frame's view of the
-        board is kept when it shows all nine tags, each once, where the board stood first, and fits;
-        its other markers are kept as sightings."""
+        """(board tag IDs the frame lacks, Problem of a refused view or None). A frame with all nine
+        tags, each once, is a view of the board. The first `frames` views of one spell of the board
+        lying still (each fitting) are the reference: the arena frame, and the similarity. Once they
+        are in, each later spell elsewhere is a placement. (A frame that misses a tag interrupts no
+        spell: the detector misses one now and then.)"""
         centres, missing = board_centres(frame)
-        at_reference = not missing and self._at_reference(centres)
-        if self.wants_pose:
-            self._add_sightings(frame, board_tags=at_reference)
-        if missing or not at_reference or len(self.views) >= self.frames:
+        if missing:
             return missing, None
+        image = np.array([(-centres[i][0], centres[i][1]) for i in CALIBRATION_TAG_IDS])
+        continued = self._still is not None and self._still.continues(image)
+        if continued:
+            self._still.frames.append(image)
+        else:
+            self._still = StillBoard(image)
+        if self.reference_done:
+            self._placement(self._still)
+            return [], None
+        if not continued:
+            self.views, self.reference = [], []
         fit = fit_board(centres, self.grid_dim)
         with np.errstate(all='ignore'):
             problem = fit_problem(fit, residual(fit, [centres], self.grid_dim), self.max_residual_m, self.grid_dim)
         if problem is None:
             self.views.append(centres)
-            ids = frame.ids.tolist()
-            self.board_corners.append(np.concatenate([frame.corners[ids.index(i)] for i in CALIBRATION_TAG_IDS]))
+            self.reference.append(image)
         return [], problem
 
-    def _at_reference(self, centres):
-        if not self.views:
-            return True
-        first = self.views[0]
-        return max(np.hypot(*(centres[i] - first[i])) for i in CALIBRATION_TAG_IDS) <= REFERENCE_SHIFT_PX
+    @property
+    def reference_done(self):
+        return len(self.views) >= self.frames
 
-    def _add_sightings(self, frame, board_tags):
-        """Every marker but the reference board's that moved since it was last kept (a robot that
-        stands still adds nothing new), while its image cell holds fewer than its share."""
-        cap = 2 * self.pose.min_sightings // (GRID[0] * GRID[1])
-        for tag_id, corners in zip(frame.ids.tolist(), frame.corners):
-            if board_tags and tag_id in CALIBRATION_TAG_IDS:
-                continue
-            centre = corners.mean(axis=0)
-            last = self._last_sighting.get(tag_id)
-            if last is not None and np.hypot(*(centre - last)) < SIGHTING_SPACING_PX:
-                continue
-            cell = tuple(np.argwhere(coverage(corners[None], self.size))[0])
-            if self.cell_counts[cell] < cap:
-                self.cell_counts[cell] += 1
-                self.sightings.append(np.array(corners, np.float64))
-                self._last_sighting[tag_id] = centre
+    def _placement(self, still):
+        """A still spell becomes a placement once it is long enough, away from the reference (its
+        later frames still count: placements hold the spells)."""
+        if (self.wants_pose and len(still.frames) == self.pose.placement_frames
+                and np.abs(still.frames[0] - self.reference[0]).max() > REFERENCE_SHIFT_PX):
+            self.placements.append(still)
+            self.cells |= coverage(still.frames[0], self.size)
 
     def pose_progress(self):
-        """(sightings, cells covered, cells needed)."""
-        return len(self.sightings), int(np.count_nonzero(self.cell_counts)), self.pose.min_cells
+        """(placements, cells covered, cells needed)."""
+        return len(self.placements), int(np.count_nonzero(self.cells)), self.pose.min_cells
 
     def empty_cells(self):
-        """Names of the image's grid cells without a sighting (e.g. 'top left')."""
+        """Names of the image's grid cells without a placement (e.g. 'top left')."""
         rows, cols = ('top', 'middle', 'bottom'), ('left', 'centre left', 'centre right', 'right')   # GRID
-        return ['%s %s' % (rows[r], cols[c]) for r, c in np.argwhere(self.cell_counts == 0)]
+        return ['%s %s' % (rows[r], cols[c]) for r, c in np.argwhere(~self.cells)]
 
     @property
     def complete(self):
-        if len(self.views) < self.frames:
+        """Enough to write: the reference, and with the pose enough placements covering the view for
+        a fit as certain as asked (until then every new placement is tried)."""
+        if not self.reference_done:
             return False
         if not self.wants_pose:
             return True
-        sightings, cells, needed = self.pose_progress()
-        return sightings >= self.pose.min_sightings and cells >= needed
+        placements, cells, needed = self.pose_progress()
+        if placements < self.pose.min_placements or cells < needed:
+            return False
+        if self._tried != placements:
+            self._tried = placements
+            fit, self.uncertain = self._pose()
+            if self.uncertain is not None and self.uncertain.kind != 'calibration uncertain':
+                self.uncertain = None       # another problem: final, result() says it
+        return self.uncertain is None
 
     def result(self):
         """(Calibration, residual in metres, PoseFit or None, Problem or None) of the views collected:
@@ -268,32 +289,36 @@ class BoardCalibration(object):
     def _pose(self):
         """(PoseFit or None, Problem or None) of the camera's pose."""
         settings = self.pose
-        sightings, cells, needed = self.pose_progress()
-        if cells < needed or sightings < settings.min_sightings:
-            return None, Problem('calibration coverage', 'markers seen in %d of the %d cells of the image (%d '
-                                 'needed) and %d sightings (%d needed): the board alone, at one place of the '
-                                 'view, cannot tell the camera\'s tilt; let robots drive (or carry a tag) through '
-                                 'the view, also at %s' % (cells, GRID[0] * GRID[1], needed, sightings,
-                                                           settings.min_sightings, ', '.join(self.empty_cells())))
-        board = board_corner_positions(self.grid_dim, settings.marker_size, settings.board_height)
-        fit = fit_camera_pose(self.matrix, self.size, settings.tag_height, np.tile(board, (len(self.board_corners), 1)),
-                              np.concatenate(self.board_corners), np.array(self.sightings), settings.marker_size)
+        placements, cells, needed = self.pose_progress()
+        if cells < needed or placements < settings.min_placements:
+            return None, Problem('calibration coverage', 'the board lay still at %d places of the view (%d needed), '
+                                 'in %d of the %d cells of the image (%d needed): the board at one place cannot '
+                                 'tell the camera\'s tilt; lay it down for a second at %s too'
+                                 % (placements, settings.min_placements, cells, GRID[0] * GRID[1], needed,
+                                    ', '.join(self.empty_cells())))
+        ideal = board_tag_positions(self.grid_dim)
+        local = np.array([ideal[i] for i in CALIBRATION_TAG_IDS])
+        points = np.column_stack([local, np.full(len(local), settings.board_height)])
+        fit = fit_camera_pose(self.matrix, self.size, settings.board_height, settings.tag_height,
+                              np.tile(points, (len(self.reference), 1)), np.concatenate(self.reference),
+                              np.array([still.mean() for still in self.placements]), local)
         if fit is None:
-            return None, Problem('calibration pose', 'no camera pose explains the board\'s corners')
+            return None, Problem('calibration pose', 'no camera pose explains the board\'s tags')
         wrong = fit.model.problem()
         if wrong:
             return fit, Problem('calibration pose', 'the camera pose found puts %s' % wrong)
-        worst = max(fit.reference_px, fit.sightings_px)
+        worst = max(fit.reference_px, fit.placements_px)
         if not worst <= settings.max_reprojection_px:
-            return fit, Problem('calibration reprojection', 'corners reprojected %.2f px RMS off (board %.2f, markers '
-                                '%.2f; max_reprojection_px %.2f): check the camera_info (image_proc\'s rectified '
-                                'image?), the marker size %.3f m and that the board is flat'
-                                % (worst, fit.reference_px, fit.sightings_px, settings.max_reprojection_px,
-                                   settings.marker_size))
+            return fit, Problem('calibration reprojection', 'tag centres reprojected %.2f px RMS off (reference %.2f, '
+                                'placements %.2f; max_reprojection_px %.2f): check the camera_info (image_proc\'s '
+                                'rectified image?), grid_dim %.3f m and that the board is flat and lay still'
+                                % (worst, fit.reference_px, fit.placements_px, settings.max_reprojection_px,
+                                   self.grid_dim))
         if not fit.view_error_mm <= settings.max_view_error_mm:
             return fit, Problem('calibration uncertain', 'the pose leaves up to %.2f mm of uncertainty in the view '
-                                '(max_view_error_mm %.2f): collect more sightings across the image'
-                                % (fit.view_error_mm, settings.max_view_error_mm))
+                                '(max_view_error_mm %.2f): lay the board down at more places, also at %s'
+                                % (fit.view_error_mm, settings.max_view_error_mm, ', '.join(self.empty_cells())
+                                   or 'the image corners'))
         return fit, None
 
 
@@ -309,10 +334,10 @@ def rectified_pinhole(projection):
 
 def pose_summary(fit):
     """One line of a PoseFit: where the camera is, and how well it fits."""
-    return ('optical centre (%.4f, %.4f, %.4f) m, %.3f° off the vertical; board corners %.3f px (%.2f mm), %d marker '
-            'sightings %.3f px RMS (%d dropped); uncertainty in the view up to %.2f mm'
+    return ('optical centre (%.4f, %.4f, %.4f) m, %.3f° off the vertical; tag centres reprojected %.3f px RMS at the '
+            'reference (%.2f mm), %.3f px at %d placements; uncertainty in the view up to %.2f mm'
             % (tuple(fit.model.centre) + (math.degrees(fit.model.off_vertical), fit.reference_px, fit.reference_mm,
-                                          fit.sightings, fit.sightings_px, fit.dropped, fit.view_error_mm)))
+                                          fit.placements_px, fit.placements, fit.view_error_mm)))
 
 
 def calibration_yaml(calibration, residual_m, frames, pose=None):
@@ -326,8 +351,8 @@ def calibration_yaml(calibration, residual_m, frames, pose=None):
         header += ('# camera_pose: the camera\'s optical frame in the arena frame (the transformer projects through it);\n'
                    '# the four keys above are the original\'s similarity, kept for the original\'s tools.\n')
         doc['camera_pose'] = dict(pose.model.to_values(), fit={
-            'board_px': round(pose.reference_px, 4), 'sightings_px': round(pose.sightings_px, 4),
-            'board_mm': round(pose.reference_mm, 4), 'view_error_mm': round(pose.view_error_mm, 4),
-            'sightings': pose.sightings, 'dropped': pose.dropped})
+            'reference_px': round(pose.reference_px, 4), 'placements_px': round(pose.placements_px, 4),
+            'reference_mm': round(pose.reference_mm, 4), 'view_error_mm': round(pose.view_error_mm, 4),
+            'placements': pose.placements})
     # PyYAML writes floats so that YAML 1.1 (rosparam) reads them back as floats, e.g. 1.0e-05.
     return header + yaml.safe_dump(doc, default_flow_style=None, sort_keys=False)

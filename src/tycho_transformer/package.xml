@@ -15,4 +15,5 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>tycho_msgs</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
 </package>

@@ -6,13 +6,15 @@ images with lens distortion, rectified as image_proc does, tracked with the pipe
 settings). Prints each
 calibration's figures and its pose against the simulator's truth, then per camera the position and
 yaw errors (RMS, p95, max, and where the worst is) of every tag detected in a run of robots — and,
-for the floor that the detection leaves, through the simulator's true camera.
+for the floor that the detection leaves, through the simulator's true camera; last, the transformer's
+cost per frame of 50 tags with either mapping.
 
     tools/ws-env python3 tests/benchmarks/camera_model.py [--seed S] [--frames N] [--realism default|clean]
 """
 import argparse
 import math
 import os
+import time
 
 import numpy as np
 import rospkg
@@ -24,7 +26,7 @@ from tycho_sim.arena import Arena
 from tycho_sim.world import DEFAULT_BOARD_POSE, TAG_HEIGHT
 from tycho_tracker.tracker import MarkerTracker
 from tycho_transformer.calibration import POSE_DEFAULTS, BoardCalibration, pose_summary, rectified_pinhole
-from tycho_transformer.transform import tag_poses
+from tycho_transformer.transform import frame_poses, tag_poses
 
 FPS = 15.0
 
@@ -102,6 +104,22 @@ def track(results, seed, realism, frames):
                      math.degrees(np.percentile(e[:, 1], 95))))
 
 
+def cost(results, repeats=2000):
+    """Microseconds per frame of 50 tags through frame_poses (checks, both mappings)."""
+    arena = Arena(robot_ids=range(50), seed=3, realism='clean', arena_origin=DEFAULT_BOARD_POSE)
+    camera = arena.cameras[2]
+    truths = [t for t in arena.ground_truth() if camera.name in t.corners]
+    frame = PositionsFrame(0, 0, np.array([t.tag_id for t in truths]), np.array([t.corners[camera.name] for t in truths]))
+    similarity, model = results[camera.name]
+    model = model or camera.model_in_arena(DEFAULT_BOARD_POSE, TAG_HEIGHT)
+    for kind, mapping in (('similarity', similarity), ('camera model', model)):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            frame_poses(frame, mapping, 50, (camera.width, camera.height), 'square_fit', (0.04, 0.25))
+        print('transformer, %d tags per frame, %-12s: %.0f µs per frame'
+              % (len(truths), kind, (time.perf_counter() - start) / repeats * 1e6))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seed', type=int, default=0)
@@ -114,6 +132,7 @@ def main():
     results = calibrate(args.seed, args.realism, POSE_DEFAULTS._replace(min_placements=args.min_placements),
                         args.calibration_frames)
     track(results, args.seed, args.realism, args.frames)
+    cost(results)
 
 
 

@@ -12,6 +12,7 @@
   <arg name="tracker_image" default="image_rect" doc="what the tracker reads: image_rect (image_proc's grey image) | image_rect_color"/>
   <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
+  <arg name="camera_model" doc="true: the transformer projects through the camera's pose where the calibration has it; false: the original's similarity"/>
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
   <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
@@ -31,6 +32,7 @@
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
     <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
     <param name="yaw_estimate" value="$(arg yaw_estimate)"/>
+    <param name="use_camera_pose" value="$(arg camera_model)"/>
     <param unless="$(arg id_confirmation)" name="confirm_count" value="1"/>
     <param unless="$(arg id_confirmation)" name="size_tolerance" value="1000.0"/>
   </node>

@@ -14,6 +14,7 @@
   <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml"
        doc="ArUco detector parameters of the trackers"/>
   <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge (the original) | square_fit (half the noise)"/>
+  <arg name="camera_model" default="true" doc="true: each transformer projects through its camera's pose (camera_pose in its calibration file); false: the original's similarity, exact only for cameras looking straight down"/>
   <arg name="id_confirmation" default="true" doc="true: each transformer publishes a tag once its ID is confirmed (new or jumping IDs seen in 2 of 3 frames, tag-sized, not inside another marker); false: every detection, as the original"/>
   <arg name="search" default="regions" doc="regions: each tracker searches around its tags' predicted positions and one eighth of the image per frame (a new tag is found within 16 frames, 1.1 s at 15 fps, 99 % of them within 8, 0.53 s; tycho_tracker.regions); full: the whole image every frame, as the original"/>
   <arg name="tracker_image" default="image_rect" doc="what the trackers read: image_rect (image_proc's rectified grey image: a third of the bytes) | image_rect_color"/>

@@ -11,6 +11,7 @@
     <arg name="calibration_dir" value="$(arg calibration_dir)"/>
     <arg name="detector_config" value="$(find tycho_launchers)/config/tracker_detector.yaml"/>
     <arg name="yaw_estimate" value="top_edge"/>
+    <arg name="camera_model" value="true"/>
     <arg name="subpixel_corners" value="false"/>
     <arg name="id_confirmation" value="false"/>
     <arg name="search" value="$(arg search)"/>

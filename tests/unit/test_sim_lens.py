@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tycho_sim.arena import load_layout
-from tycho_sim.lens import BAYER_RGGB_TO_BGR, Lens, mosaic
+from tycho_sim.lens import BAYER_RGGB_TO_BGR, Lens, mosaic, subsamples
 
 K = [[1201.6, 0.0, 812.4], [0.0, 1201.6, 607.9], [0.0, 0.0, 1.0]]
 D = [-0.28, 0.09, 2e-4, -1.5e-4, -0.012]
@@ -73,3 +73,25 @@ def test_the_mosaic_is_what_opencv_demosaics_as_rggb():
     assert np.abs(back[4:-4, 4:-4].astype(int) - picture[4:-4, 4:-4]).mean() < 2.0
     # A patch of the sensor keeps the sensor's pattern.
     assert np.array_equal(mosaic(picture[3:20, 5:30], 5, 3), raw[3:20, 5:30])
+
+
+@pytest.mark.parametrize('box', [(400, 300, 431, 322), (0, 0, 17, 9), (1603, 1211, 1620, 1220)])
+def test_subsamples_are_the_maps_interpolated_at_the_sub_sample_positions(lens, box):
+    maps = np.dstack(lens.ideal_maps())
+    x0, y0, x1, y1 = box
+    got = subsamples(maps, box, 3)
+    offsets = (np.arange(3) + 0.5) / 3 - 0.5
+    xs = (np.arange(x0, x1)[:, None] + offsets).reshape(-1).astype(np.float32)
+    ys = (np.arange(y0, y1)[:, None] + offsets).reshape(-1).astype(np.float32)
+    gx, gy = np.meshgrid(xs, ys)
+    # Bilinear interpolation between pixel centres, the edges of the image held (in float64).
+    h, w = maps.shape[:2]
+    cx, cy = np.clip(gx, 0, w - 1), np.clip(gy, 0, h - 1)
+    ix, iy = np.minimum(np.floor(cx).astype(int), w - 2), np.minimum(np.floor(cy).astype(int), h - 2)
+    fx, fy = (cx - ix)[..., None], (cy - iy)[..., None]
+    m = maps.astype(np.float64)
+    expected = ((1 - fy) * ((1 - fx) * m[iy, ix] + fx * m[iy, ix + 1])
+                + fy * ((1 - fx) * m[iy + 1, ix] + fx * m[iy + 1, ix + 1]))
+    assert got.shape == expected.shape == ((y1 - y0) * 3, (x1 - x0) * 3, 2)
+    assert np.abs(got - expected).max() < 1e-3           # px: float32
+    assert np.allclose(subsamples(None, box, 3), np.dstack([gx, gy]))

@@ -12,7 +12,7 @@ import math
 import cv2
 import numpy as np
 
-from tycho_sim.lens import mosaic
+from tycho_sim.lens import mosaic, subsamples
 
 INNER_CORNERS = (8, 6)       # columns, rows: cameracalibrator.py --size 8x6
 SQUARE = 0.108               # m: --square 0.108
@@ -144,22 +144,13 @@ class CheckerboardRenderer(object):
         self.raw = output == 'raw'
         self.encoding = 'bayer_rggb8' if self.raw else 'bgr8'
         w, h = camera.width, camera.height
-        offsets = (np.arange(SUPERSAMPLE) + 0.5) / SUPERSAMPLE - 0.5
-        yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-        if self.raw:
-            map_x, map_y = camera.lens.ideal_maps()
-            self.pinhole = camera.lens.K
-        else:
-            map_x, map_y = xx, yy
-            self.pinhole = camera.rectified_matrix
-        # Where each sub-sample of each sent pixel lies in the pinhole picture (the lens is smooth: its
-        # maps interpolate between pixel centres).
-        self.samples = []
-        for dy in offsets:
-            for dx in offsets:
-                sx = cv2.remap(map_x, xx + dx, yy + dy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-                sy = cv2.remap(map_y, xx + dx, yy + dy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-                self.samples.append(np.dstack([sx, sy]).reshape(-1, 1, 2))
+        self.pinhole = camera.lens.K if self.raw else camera.rectified_matrix
+        # Where each sub-sample of each sent pixel lies in the pinhole picture: one (h·w, 1, 2) array
+        # per sub-sample offset.
+        maps = np.dstack(camera.lens.ideal_maps()) if self.raw else None
+        grid = subsamples(maps, (0, 0, w, h), SUPERSAMPLE).reshape(h, SUPERSAMPLE, w, SUPERSAMPLE, 2)
+        self.samples = [np.ascontiguousarray(grid[:, j, :, i]).reshape(-1, 1, 2)
+                        for j in range(SUPERSAMPLE) for i in range(SUPERSAMPLE)]
 
     def render(self, scene, frame_index, extra_bodies=()):
         camera, fx = self.camera, self.realism

@@ -85,6 +85,28 @@ class Lens(object):
         return bool(np.all((raw >= -0.5) & (raw <= (w - 0.5, h - 0.5))))
 
 
+def subsamples(maps, box, factor):
+    """(h·factor, w·factor, 2) float32: where each of factor × factor sub-samples of the pixels of `box`
+    (x0, y0, x1, y1) lies in the picture that `maps` (H × W × 2: the point each pixel shows, e.g. a
+    lens's ideal_maps; None: the pixel itself) maps from — sub-sample (j, i) of pixel (u, v) at
+    (u + (i + 0.5) / factor − 0.5, v + (j + 0.5) / factor − 0.5), the maps interpolated between pixel
+    centres (the lens is smooth there). One definition for every renderer that draws through a lens."""
+    x0, y0, x1, y1 = box
+    if maps is None:
+        offsets = (np.arange(factor) + 0.5) / factor - 0.5
+        xs = (np.arange(x0, x1)[:, None] + offsets).reshape(-1)
+        ys = (np.arange(y0, y1)[:, None] + offsets).reshape(-1)
+        return np.dstack(np.meshgrid(xs, ys)).astype(np.float32)
+    height, width = maps.shape[:2]
+    # One pixel more on each side (where there is one): cv2.resize then interpolates across the box's
+    # edges instead of clamping at them.
+    left, top = min(x0, 1), min(y0, 1)
+    right, bottom = min(width - x1, 1), min(height - y1, 1)
+    padded = maps[y0 - top:y1 + bottom, x0 - left:x1 + right]
+    big = cv2.resize(padded, (padded.shape[1] * factor, padded.shape[0] * factor), interpolation=cv2.INTER_LINEAR)
+    return big[top * factor:(top + y1 - y0) * factor, left * factor:(left + x1 - x0) * factor]
+
+
 def bayer_channels(x0, y0, width, height):
     """(height, width) BGR channel index that an RGGB sensor records at each pixel of the box whose
     top-left pixel is (x0, y0)."""

@@ -18,7 +18,7 @@ import numpy as np
 
 from tycho_common import aruco
 from tycho_sim.camera import apply_homography
-from tycho_sim.lens import bayer_channels
+from tycho_sim.lens import bayer_channels, subsamples
 from tycho_sim.world import EPUCK_RADIUS, MARKER_SIZE, TAG_HEIGHT, TAG_SIZE, BOARD_SIZE, \
     dictionary_sheet_size, rotation
 
@@ -282,8 +282,8 @@ class CameraRenderer(object):
                                       borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         else:
             # Through the lens: each supersample of the raw box takes the texture where the lens shows it
-            # (the lens's map interpolated between raw pixel centres, then pinhole → texel).
-            pinhole = cv2.resize(self.maps[y0:y1, x0:x1], size, interpolation=cv2.INTER_LINEAR)
+            # (pinhole → texel).
+            pinhole = subsamples(self.maps, (x0, y0, x1, y1), SUPERSAMPLE)
             texel_xy = cv2.perspectiveTransform(pinhole, np.linalg.inv(texel_to_pinhole)).astype(np.float32)
             acc = cv2.remap(texture, texel_xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                             borderValue=0)

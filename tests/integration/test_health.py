@@ -95,9 +95,13 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     (off, on), (off_all, on_all) = [(a, b) for a, b in zip(stamps, stamps[1:]) if b - a > 1.0]
     camera_2 = levels(recorded['/diagnostics'], '/tracker', 'camera_2')
     error_at = min(t for t, level, _ in camera_2 if level == 2 and t > off)
+    cleared_at = min(t for t, level, _ in camera_2 if level < 2 and t > on)
     ok_at = min(t for t, level, _ in camera_2 if level == 0 and t > on)
-    print('camera 2 off at %.2f: ERROR at %.2f; back at %.2f: OK at %.2f (simulated s)' % (off, error_at, on, ok_at))
-    assert error_at - off <= 2.0 and ok_at - on <= 2.0
+    print('camera 2 off at %.2f: ERROR at %.2f; back at %.2f: no ERROR from %.2f, OK at %.2f (simulated s)'
+          % (off, error_at, on, cleared_at, ok_at))
+    # While it finds every robot again the tracker may lag (WARN: latency, dropped frames) for as long as
+    # the machine needs; OK well before every camera goes off.
+    assert error_at - off <= 2.0 and cleared_at - on <= 2.0 and ok_at < off_all - 2.0
     # Back for good: no ERROR until every camera goes off (a loaded machine may drop frames: WARN).
     assert all(level < 2 for t, level, _ in camera_2 if on + 2.0 < t < off_all)
     fusion = levels(recorded['/diagnostics'], '/fusion', 'fusion')

@@ -8,7 +8,8 @@ import rospy
 
 from tycho_sim.evaluation import TruthTrack, motion_phases, speed_steps
 from tycho_sim.messages import ground_truth_message
-from tycho_sim.world import EPUCK_RADIUS, MAX_ACCELERATION, MAX_SPEED, ROBOT_CLEARANCE, TagTruth, build_scene
+from tycho_sim.world import EPUCK_RADIUS, MAX_ACCELERATION, MAX_SPEED, ROBOT_CLEARANCE, TAG_HEIGHT, TagTruth, \
+    build_scene
 from tycho_common.board import CALIBRATION_TAG_IDS, GRID_DIM
 
 
@@ -105,3 +106,27 @@ def test_the_board_is_the_originals_written_out():
     for tag, (x, y) in board.items():
         assert positions[tag] == pytest.approx((x, y), abs=1e-12), tag
     assert CALIBRATION_TAG_IDS == (38, 17, 37, 23, 31, 40, 22, 10, 45) and GRID_DIM == 0.15
+
+
+def test_the_board_tour_stands_at_the_origin_then_lies_still_over_every_view():
+    from tycho_sim.arena import load_layout
+    from tycho_sim.world import BoardTour, tour_placements
+    _, cameras = load_layout()
+    origin = (0.03, -0.02, 0.05)
+    placements = tour_placements(cameras, origin, np.random.default_rng(0))
+    assert len(placements) == 8 * len(cameras)
+    tour = BoardTour(origin, placements)
+    assert tour.pose(0.0) == origin and tour.pose(BoardTour.REFERENCE_HOLD - 0.01) == origin
+    still = [(start, end, a) for start, end, a, b in tour.segments if a == b]
+    assert [a for _, _, a in still] == [origin] + [tuple(p) for p in placements]
+    assert all(abs(end - start - BoardTour.PLACEMENT_HOLD) < 1e-9 for start, end, _ in still[1:])
+    for camera, k in zip(cameras, range(0, len(placements), 8)):
+        # Each camera's own places: the whole board in its view, spread over its image.
+        centres = [camera.project([x, y, TAG_HEIGHT]) for x, y, _ in placements[k:k + 8]]
+        for (x, y, yaw) in placements[k:k + 8]:
+            scene = build_scene('calibration_board', (3.0, 3.0), arena_origin=(x, y, yaw))
+            assert all(camera.sees(camera.project(scene.tag_corners_world(scene.bodies[0], layer)))
+                       for layer in scene.bodies[0].tags)
+        spread = np.ptp(np.array(centres), axis=0)
+        assert spread[0] > 0.5 * camera.width and spread[1] > 0.4 * camera.height
+    assert tour.pose(tour.period + 1.0) == tour.pose(1.0)          # and again

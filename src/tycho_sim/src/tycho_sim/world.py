@@ -193,7 +193,18 @@ class RandomWalk(object):
             positions[index] = target
 
 
-class BoardTour(object):
+class FollowsPath(object):
+    """Moves every body along pose(t) = (x, y, yaw), its velocities those of the step."""
+
+    def step(self, bodies, time, dt):
+        for body in bodies:
+            x, y, yaw = self.pose(time + dt)
+            body.vx, body.vy = (x - body.x) / dt, (y - body.y) / dt
+            body.omega = wrap_angle(yaw - body.yaw) / dt
+            body.x, body.y, body.yaw = x, y, yaw
+
+
+class BoardTour(FollowsPath):
     """The calibration board as a person handles it: standing at `origin` (the arena frame) for
     REFERENCE_HOLD s, then laid down for PLACEMENT_HOLD s at each of `placements` (x, y, yaw in the
     world) in turn, carried between them at CARRY_SPEED; back to the origin, and again."""
@@ -226,12 +237,6 @@ class BoardTour(object):
                 return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * wrap_angle(b[2] - a[2]))
         return self.segments[-1][3]
 
-    def step(self, bodies, time, dt):
-        for body in bodies:
-            x, y, yaw = self.pose(time + dt)
-            body.vx, body.vy = (x - body.x) / dt, (y - body.y) / dt
-            body.omega = wrap_angle(yaw - body.yaw) / dt
-            body.x, body.y, body.yaw = x, y, yaw
 
 
 def tour_placements(cameras, origin, rng, fractions=((0.15, 0.2), (0.5, 0.2), (0.85, 0.2), (0.85, 0.5), (0.85, 0.8),
@@ -255,7 +260,7 @@ def tour_placements(cameras, origin, rng, fractions=((0.15, 0.2), (0.5, 0.2), (0
     return placements
 
 
-class SheetPath(object):
+class SheetPath(FollowsPath):
     """The printed dictionary moved by hand over the cameras' overlap: a smooth, slow figure with
     a gentle rotation (peak speed about 0.11 m/s)."""
 
@@ -267,13 +272,6 @@ class SheetPath(object):
         y = self.centre[1] + 0.60 * math.sin(2 * math.pi * t / 40.0)
         yaw = 0.3 * math.sin(2 * math.pi * t / 29.0)
         return x, y, yaw
-
-    def step(self, bodies, time, dt):
-        for body in bodies:
-            x, y, yaw = self.pose(time + dt)
-            body.vx, body.vy = (x - body.x) / dt, (y - body.y) / dt
-            body.omega = wrap_angle(yaw - body.yaw) / dt
-            body.x, body.y, body.yaw = x, y, yaw
 
 
 def _epuck(tag_id, x, y, yaw):

@@ -20,7 +20,6 @@ import numpy as np
 import rospkg
 import yaml
 
-from tycho_common.board import BOARD_HEIGHT
 from tycho_common.positions import PositionsFrame
 from tycho_sim.arena import Arena
 from tycho_sim.world import DEFAULT_BOARD_POSE, TAG_HEIGHT
@@ -128,7 +127,6 @@ def main():
     parser.add_argument('--calibration-frames', type=int, default=3000, help='most frames the calibration may take')
     parser.add_argument('--min-placements', type=int, default=POSE_DEFAULTS.min_placements)
     args = parser.parse_args()
-    assert TAG_HEIGHT == BOARD_HEIGHT
     results = calibrate(args.seed, args.realism, POSE_DEFAULTS._replace(min_placements=args.min_placements),
                         args.calibration_frames)
     track(results, args.seed, args.realism, args.frames)

@@ -1,11 +1,12 @@
-"""Every node answers --help with its parameters, and every parameter it declares is in its package's
-README: the two are kept in step."""
+"""Every node answers --help with its parameters, every parameter it declares is in its package's
+README, and the launch files set no parameter a node does not read: the three are kept in step."""
 import os
 import re
 import subprocess
 import sys
 
 import pytest
+import yaml
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SOURCES = os.path.join(WORKSPACE, 'src')
@@ -37,3 +38,60 @@ def test_every_declared_parameter_is_in_the_readme(package, node):
         readme = stream.read()
     missing = [p for p in parameters if p != DETECTOR_FIELDS and '`~%s`' % p not in readme]
     assert not missing, '%s README lacks %s' % (package, ', '.join('~' + p for p in missing))
+
+
+#: Launch configurations covering every node of ours the launch tree starts, and every way it sets them.
+LAUNCH_CONFIGURATIONS = [
+    ('multi_camera.launch', ['camera:=sim', 'fusion:=builtin', 'crop:=true', 'record:=true', 'video_dir:=/tmp/v']),
+    ('multi_camera.launch', ['camera:=video', 'videos:=a.mkv,b.mkv,c.mkv']),
+    ('multi_camera.launch', ['camera:=vimba']),
+    ('transformer_calibration.launch', ['camera:=sim']),
+    ('cropper_calibration.launch', ['camera:=sim']),
+    ('aruco_record.launch', []),
+    ('sim_arena.launch', ['scenario:=checkerboard', 'checkerboard_camera:=camera_0', 'camera_info_dir:=/tmp/c']),
+]
+
+
+def node_script(package, node_type):
+    for directory in ('nodes', 'scripts'):
+        path = os.path.join(SOURCES, package, directory, node_type)
+        if os.path.isfile(path):
+            return path
+    return None
+
+
+def declared(package, node_type, cache={}):
+    if (package, node_type) not in cache:
+        cache[package, node_type] = declared_parameters(node_script(package, node_type))
+    return cache[package, node_type]
+
+
+def config_keys(*names):
+    keys = set()
+    for name in names:
+        with open(os.path.join(SOURCES, 'tycho_launchers', 'config', name)) as stream:
+            keys |= set(yaml.safe_load(stream))
+    return keys
+
+
+def test_the_launch_files_set_only_parameters_their_nodes_read():
+    import roslaunch.config
+    launchers = os.path.join(SOURCES, 'tycho_launchers', 'launch')
+    # Files shared with another reader: the ArUco detector's fields, robot_localization's configuration.
+    shared = {'tracker': config_keys('tracker_detector.yaml'),
+              'fusion': config_keys('ukf_tycho.yaml', 'ukf_tycho_absolute.yaml')}
+    unknown, seen = [], set()
+    for launch_file, argv in LAUNCH_CONFIGURATIONS:
+        config = roslaunch.config.load_config_default([(os.path.join(launchers, launch_file), argv)], None,
+                                                      verbose=False)
+        for node in config.nodes:
+            if node_script(node.package, node.type) is None:
+                continue
+            seen.add((node.package, node.type))
+            prefix = node.namespace + node.name + '/'
+            allowed = set(declared(node.package, node.type)) | shared.get(node.type, set())
+            unknown += ['%s: %s (%s/%s)' % (launch_file, key, node.package, node.type)
+                        for key in config.params if key.startswith(prefix)
+                        and key[len(prefix):].split('/')[0] not in allowed]
+    assert not unknown, 'parameters no node reads:\n' + '\n'.join(unknown)
+    assert len(seen) >= 10, seen

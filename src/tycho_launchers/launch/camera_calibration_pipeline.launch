@@ -10,7 +10,8 @@
   <arg name="frames" doc="qualifying frames averaged"/>
   <arg name="max_residual_mm" doc="largest accepted fit residual, mm"/>
   <arg name="camera_pose" doc="true: find the camera's pose too (needs a calibrated camera_info)"/>
-  <arg name="min_sightings" doc="markers outside the board collected for the camera's pose"/>
+  <arg name="min_placements" doc="places, besides the first, where the board must lie still for the camera's pose"/>
+  <arg name="min_cells" doc="cells of a 4 x 3 grid of the image those places must cover"/>
 
   <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
@@ -25,6 +26,7 @@
     <param name="frames" value="$(arg frames)"/>
     <param name="max_residual_mm" value="$(arg max_residual_mm)"/>
     <param name="camera_pose" value="$(arg camera_pose)"/>
-    <param name="min_sightings" value="$(arg min_sightings)"/>
+    <param name="min_placements" value="$(arg min_placements)"/>
+    <param name="min_cells" value="$(arg min_cells)"/>
   </node>
 </launch>

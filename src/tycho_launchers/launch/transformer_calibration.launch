@@ -1,11 +1,11 @@
 <launch>
-  <!-- Transformer calibration: place the nine-tag board at the centre of the arena, aligned with its
-       axes, let robots drive around it (tags not on the board: not 10, 17, 22, 23, 31, 37, 38, 40, 45),
-       or carry a tag through every camera's view, and run
+  <!-- Transformer calibration: lay the nine-tag board still at the centre of the arena, aligned with
+       its axes, and run
          roslaunch tycho_launchers transformer_calibration.launch [camera:=vimba|sim]
-       Each camera's calibrator writes camera_<i>_transformer.yaml into calibration_dir — the board
-       fixes the arena frame, the markers seen all over the view the camera's tilt — saying which parts
-       of its view still lack a marker; the launch ends by itself once all three are done (or after the
+       then lay it down still, for a second or so each, at other places all over every camera's view.
+       The first spell fixes the arena frame, the other places each camera's pose; each calibrator
+       says which parts of its image still lack a placement and writes camera_<i>_transformer.yaml
+       into calibration_dir. The launch ends by itself once all three are done (or after the
        supervisor's timeout). -->
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena's board"/>
   <arg name="calibration_dir"
@@ -17,7 +17,8 @@
   <arg name="frames" default="30" doc="qualifying frames averaged per camera"/>
   <arg name="max_residual_mm" default="5.0" doc="refuse a calibration whose fit residual (RMS) exceeds this"/>
   <arg name="camera_pose" default="true" doc="true: find each camera's pose (the camera model; needs calibrated camera_info); false: the original's similarity only, from the board alone"/>
-  <arg name="min_sightings" default="600" doc="markers outside the board each calibrator collects for its camera's pose"/>
+  <arg name="min_placements" default="8" doc="places, besides the first, where the board must lie still in each camera's view for its pose"/>
+  <arg name="min_cells" default="8" doc="cells of a 4 x 3 grid of each image those places must cover"/>
   <arg name="timeout" default="600" doc="s before the supervisor gives up"/>
   <!-- Simulated arena only. -->
   <arg name="realism" default="default" doc="sim: image effects, default | clean"/>

@@ -4,8 +4,8 @@ import os
 
 import cv2
 import numpy as np
-import yaml
 
+from tycho_common.arena import ArenaError, load_arena
 from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.paths import package_dir
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
@@ -15,23 +15,25 @@ from tycho_sim.render import PRESETS, CameraRenderer
 from tycho_sim.world import TAG_HEIGHT, arena_to_world, build_scene
 
 CONFIG_DIR = os.path.join(package_dir('tycho_sim', __file__), 'config')
-DEFAULT_LAYOUT = os.path.join(CONFIG_DIR, 'arena.yaml')
 
 
-def load_layout(path=DEFAULT_LAYOUT, resolution=None):
-    """(area_size, [Camera]) from an arena layout YAML; camera_info files are relative to it.
+def load_layout(path=None, resolution=None):
+    """(area_size, [Camera]) of the arena description at `path` (tycho_common.arena; default: the
+    shipped one): each camera as its `sim` block places it, with its lens.
 
     resolution: optional (width, height) of the simulated images (same aspect ratio as calibrated).
     """
-    with open(path) as stream:
-        doc = yaml.safe_load(stream)
+    arena = load_arena(path)
     cameras = []
-    for entry in doc['cameras']:
-        info = load_camera_info(os.path.join(os.path.dirname(path), entry['calibration']))
+    for entry in arena.cameras:
+        if entry.sim is None:
+            raise ArenaError('arena description %s: camera %s has no sim block: the simulator cannot place it'
+                             % (arena.path, entry.name))
+        info = load_camera_info(entry.sim.lens)
         if resolution is not None:
             info = scaled_camera_info(info, *resolution)
-        cameras.append(Camera(entry['name'], info, entry['position'], entry['yaw'], entry.get('tilt', (0.0, 0.0))))
-    return tuple(float(v) for v in doc['area_size']), cameras
+        cameras.append(Camera(entry.name, info, entry.sim.position, entry.sim.yaw, entry.sim.tilt))
+    return arena.area_size, cameras
 
 
 def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
@@ -62,13 +64,13 @@ class Arena(object):
     checkerboard, the camera whose view the board tours ('' : every camera's in turn)."""
 
     def __init__(self, scenario='robots', robot_ids=tuple(range(20)), seed=0, realism='default',
-                 layout_path=DEFAULT_LAYOUT, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw',
+                 arena_file=None, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw',
                  checkerboard_camera=''):
         if isinstance(realism, str):
             if realism not in PRESETS:
                 raise ValueError('unknown realism preset %r (one of %s)' % (realism, ', '.join(PRESETS)))
             realism = PRESETS[realism]
-        self.area_size, self.cameras = load_layout(layout_path, resolution)
+        self.area_size, self.cameras = load_layout(arena_file, resolution)
         if scenario == 'checkerboard':
             self.scene = CheckerboardTour(self.cameras, seed, checkerboard_camera)
             renderer = CheckerboardRenderer

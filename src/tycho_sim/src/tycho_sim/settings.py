@@ -1,6 +1,6 @@
 """The simulator node's parameters, declared once, and the Arena they describe."""
 from tycho_common.params import Param, non_negative, one_of, positive
-from tycho_sim.arena import DEFAULT_LAYOUT, Arena
+from tycho_sim.arena import Arena
 from tycho_sim.render import CAMERA_OUTPUTS, PRESETS
 from tycho_sim.world import DEFAULT_BOARD_POSE, SCENARIOS
 
@@ -60,7 +60,8 @@ SIM_PARAMS = (
           _resolution),
     Param('arena_origin', list(DEFAULT_BOARD_POSE), list, 'pose [x, y, yaw] in the world of the calibration '
           'board, i.e. of the arena frame in which ground truth is given', _pose),
-    Param('layout', DEFAULT_LAYOUT, str, 'arena layout YAML (camera poses; intrinsics files beside it)'),
+    Param('arena', '', str, 'arena description YAML (docs/arena.md): the cameras, each placed by its sim block; '
+          'empty: tycho_launchers/config/arena.yaml'),
     Param('checkerboard_camera', '', str, 'scenario checkerboard: the camera whose view the board tours '
           '(e.g. camera_0); empty: every camera\'s in turn'),
     Param('camera_info_dir', '', str, 'where the cameras keep their calibrations, as camera drivers do: each '
@@ -89,7 +90,7 @@ def arena_from(values):
     """The Arena described by validated SIM_PARAMS values."""
     ids = values['robot_ids'] or list(range(values['robot_count']))
     return Arena(scenario=values['scenario'], robot_ids=ids, seed=values['seed'],
-                 realism=realism_from(values), layout_path=values['layout'],
+                 realism=realism_from(values), arena_file=values['arena'] or None,
                  resolution=tuple(values['resolution']) or None,
                  arena_origin=tuple(values['arena_origin']), camera_output=values['camera_output'],
                  checkerboard_camera=values['checkerboard_camera'])

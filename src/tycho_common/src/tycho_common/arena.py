@@ -1,0 +1,156 @@
+"""The arena description: the one list of the arena's cameras, and what each tool needs to know of
+each (tycho_launchers/config/arena.yaml; docs/arena.md). Every tool that needs the cameras reads it
+here: the launch of the camera pipelines, the fusion's inputs, the calibration supervisors, the
+simulator, the recorder and the ArUco analysis.
+
+    area_size: [3.0, 3.0]          # m, the tracked area (the simulator's floor, RViz)
+    cameras:
+      - name: camera_0             # ROS name: the camera's namespace and tf frame
+        vimba: {ip: ..., guid: ...}   # arguments of mono_camera.launch (avt_vimba_camera)
+        video: /data/run_0.mkv     # a video file or webcam (camera:=video), optional
+        intrinsics: camera_0_calibration.yaml   # camera_calibration's file; default <name>_calibration.yaml
+        sim: {position: [x, y, z], yaw: rad, tilt: [rad, rad], lens: package://tycho_sim/config/...}
+
+Relative file names are relative to the description's directory; `package://<package>/<path>` is a
+file of a ROS package, as camera_info_manager reads them.
+"""
+import collections
+import math
+import os
+import re
+
+import yaml
+
+from tycho_common.paths import package_dir
+
+ArenaCamera = collections.namedtuple('ArenaCamera', 'name index vimba video intrinsics sim')
+SimCamera = collections.namedtuple('SimCamera', 'position yaw tilt lens')
+Arena = collections.namedtuple('Arena', 'path area_size cameras')
+
+NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+MAX_CAMERAS = 64
+_CAMERA_KEYS = {'name', 'vimba', 'video', 'intrinsics', 'sim'}
+_SIM_KEYS = {'position', 'yaw', 'tilt', 'lens'}
+
+
+class ArenaError(ValueError):
+    """An arena description that cannot be used; the text says where and what to change."""
+
+
+def default_arena_file():
+    """tycho_launchers/config/arena.yaml, the shipped description of the three cameras."""
+    return os.path.join(sibling_package_dir('tycho_launchers'), 'config', 'arena.yaml')
+
+
+def sibling_package_dir(package):
+    """Directory of another of the workspace's packages: beside this one in the source tree, else
+    wherever ROS finds it."""
+    here = package_dir('tycho_common', __file__)
+    source = os.path.join(os.path.dirname(here), package)
+    if os.path.isfile(os.path.join(source, 'package.xml')):
+        return source
+    import rospkg
+    return rospkg.RosPack().get_path(package)
+
+
+def resolve_file(value, base_dir):
+    """A file name of the description as a path: package://pkg/rel, file:///abs, absolute, or
+    relative to `base_dir`."""
+    if value.startswith('package://'):
+        package, _, rest = value[len('package://'):].partition('/')
+        return os.path.join(sibling_package_dir(package), rest)
+    if value.startswith('file://'):
+        return value[len('file://'):]
+    return value if os.path.isabs(value) else os.path.join(base_dir, value)
+
+
+def load_arena(path=None):
+    """The Arena of the description at `path` (default: the shipped one)."""
+    path = os.path.abspath(path or default_arena_file())
+    try:
+        with open(path) as stream:
+            document = yaml.safe_load(stream)
+    except (OSError, yaml.YAMLError) as error:
+        raise ArenaError('arena description %s: cannot be read (%s)' % (path, error))
+    return arena_from_document(document, path)
+
+
+def arena_from_document(document, path):
+    """The Arena of a parsed description (`path`: where it came from, for messages and file names)."""
+    def fail(text):
+        raise ArenaError('arena description %s: %s' % (path, text))
+
+    if not isinstance(document, dict) or not isinstance(document.get('cameras'), list) or not document['cameras']:
+        fail('needs a non-empty list "cameras"')
+    area = document.get('area_size', [3.0, 3.0])
+    if not (_numbers(area, 2) and all(v > 0 for v in area)):
+        fail('area_size must be [length, width] in m, both positive')
+    if len(document['cameras']) > MAX_CAMERAS:
+        fail('%d cameras: at most %d' % (len(document['cameras']), MAX_CAMERAS))
+    base = os.path.dirname(path)
+    cameras = []
+    for index, entry in enumerate(document['cameras']):
+        where = 'camera %d' % index
+        if not isinstance(entry, dict):
+            fail('%s: not a mapping of name, vimba, video, intrinsics, sim' % where)
+        name = entry.get('name')
+        if not isinstance(name, str) or not NAME.match(name):
+            fail('%s: name %r is not a ROS name (a letter, then letters, digits or _)' % (where, name))
+        where = 'camera %s' % name
+        unknown = sorted(set(entry) - _CAMERA_KEYS)
+        if unknown:
+            fail('%s: unknown key(s) %s (known: %s)' % (where, ', '.join(unknown), ', '.join(sorted(_CAMERA_KEYS))))
+        if name in [c.name for c in cameras]:
+            fail('%s: named twice' % where)
+        vimba = entry.get('vimba') or {}
+        if not isinstance(vimba, dict) or not all(isinstance(k, str) and isinstance(v, (str, int, float, bool))
+                                                  for k, v in vimba.items()):
+            fail('%s: vimba must map mono_camera.launch arguments to values' % where)
+        video = entry.get('video', '')
+        if not isinstance(video, (str, int)):
+            fail('%s: video must be a file, a device or a webcam number' % where)
+        intrinsics = entry.get('intrinsics', '%s_calibration.yaml' % name)
+        if not isinstance(intrinsics, str) or not intrinsics:
+            fail('%s: intrinsics must be a file name' % where)
+        cameras.append(ArenaCamera(name, index, dict(vimba), str(video), resolve_file(intrinsics, base),
+                                   _sim_camera(entry.get('sim'), base, lambda text: fail('%s: sim: %s' % (where, text)))))
+    return Arena(path, (float(area[0]), float(area[1])), tuple(cameras))
+
+
+def _sim_camera(entry, base, fail):
+    if entry is None:
+        return None
+    if not isinstance(entry, dict):
+        fail('not a mapping of position, yaw, tilt, lens')
+    unknown = sorted(set(entry) - _SIM_KEYS)
+    if unknown:
+        fail('unknown key(s) %s (known: %s)' % (', '.join(unknown), ', '.join(sorted(_SIM_KEYS))))
+    position, yaw, tilt = entry.get('position'), entry.get('yaw', 0.0), entry.get('tilt', [0.0, 0.0])
+    if not _numbers(position, 3) or position[2] <= 0:
+        fail('position must be [x, y, z] in m, z above the floor')
+    if not _numbers([yaw], 1):
+        fail('yaw must be a number (rad)')
+    if not _numbers(tilt, 2) or max(abs(t) for t in tilt) > 0.5:
+        fail('tilt must be [about image x, about image y] in rad, each within ±0.5')
+    if not isinstance(entry.get('lens'), str):
+        fail('lens must name the simulated lens\'s camera_info file')
+    return SimCamera(tuple(float(v) for v in position), float(yaw), tuple(float(v) for v in tilt),
+                     resolve_file(entry['lens'], base))
+
+
+def _numbers(values, count):
+    return (isinstance(values, (list, tuple)) and len(values) == count
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values))
+
+
+def camera_names(arena):
+    return [camera.name for camera in arena.cameras]
+
+
+def camera_named(arena, name):
+    """The ArenaCamera `name`; ArenaError naming the known ones otherwise."""
+    for camera in arena.cameras:
+        if camera.name == name:
+            return camera
+    raise ArenaError('arena description %s has no camera %r (it has %s)' % (arena.path, name,
+                                                                        ', '.join(camera_names(arena))))

@@ -1,0 +1,86 @@
+"""The arena description: the shipped one, file names, and every refusal naming what to change."""
+import os
+
+import pytest
+import yaml
+
+from tycho_common.arena import ArenaError, arena_from_document, camera_named, default_arena_file, load_arena
+from tycho_sim.arena import load_layout
+
+
+def test_the_shipped_description_is_the_report_arena():
+    arena = load_arena()
+    assert arena.path == default_arena_file()
+    assert [c.name for c in arena.cameras] == ['camera_0', 'camera_1', 'camera_2']
+    assert [c.index for c in arena.cameras] == [0, 1, 2]
+    assert arena.area_size == (3.0, 3.0)
+    assert arena.cameras[0].vimba == {'ip': '192.168.1.198', 'guid': '02-2151A-16353', 'iris_mode': 'Disabled'}
+    for camera in arena.cameras:
+        assert camera.intrinsics == os.path.join(os.path.dirname(arena.path), camera.name + '_calibration.yaml')
+        assert os.path.isfile(camera.sim.lens)
+        assert 2.0 < camera.sim.position[2] < 3.5
+
+
+def test_the_simulator_places_the_cameras_it_describes():
+    area, cameras = load_layout()
+    arena = load_arena()
+    assert area == arena.area_size
+    for camera, entry in zip(cameras, arena.cameras):
+        assert camera.name == entry.name
+        assert camera.position.tolist() == list(entry.sim.position)
+
+
+def test_file_names_are_relative_to_the_description_or_in_a_package(tmp_path):
+    document = {'cameras': [{'name': 'top', 'intrinsics': 'lenses/top.yaml',
+                             'sim': {'position': [0, 0, 2.5], 'lens': 'package://tycho_sim/config/camera_2_calibration.yaml'}},
+                            {'name': 'side', 'intrinsics': '/abs/side.yaml'}]}
+    arena = arena_from_document(document, str(tmp_path / 'arena.yaml'))
+    assert arena.cameras[0].intrinsics == str(tmp_path / 'lenses' / 'top.yaml')
+    assert arena.cameras[0].sim.lens.endswith(os.path.join('tycho_sim', 'config', 'camera_2_calibration.yaml'))
+    assert os.path.isfile(arena.cameras[0].sim.lens)
+    assert arena.cameras[0].sim.tilt == (0.0, 0.0) and arena.cameras[0].sim.yaw == 0.0
+    assert arena.cameras[1].intrinsics == '/abs/side.yaml' and arena.cameras[1].sim is None
+    assert camera_named(arena, 'side').index == 1
+    with pytest.raises(ArenaError, match="no camera 'front' .*top, side"):
+        camera_named(arena, 'front')
+
+
+@pytest.mark.parametrize('document, message', [
+    (None, 'non-empty list "cameras"'),
+    ({'cameras': []}, 'non-empty list "cameras"'),
+    ({'cameras': [{'name': 'a'}], 'area_size': [3, 0]}, 'area_size'),
+    ({'cameras': ['camera_0']}, 'camera 0: not a mapping'),
+    ({'cameras': [{'name': '0cam'}]}, "name '0cam' is not a ROS name"),
+    ({'cameras': [{'name': 'a/b'}]}, 'is not a ROS name'),
+    ({'cameras': [{'name': 'a'}, {'name': 'a'}]}, 'camera a: named twice'),
+    ({'cameras': [{'name': 'a', 'ip': '1.2.3.4'}]}, r'camera a: unknown key\(s\) ip'),
+    ({'cameras': [{'name': 'a', 'vimba': {'ip': [1]}}]}, 'vimba must map'),
+    ({'cameras': [{'name': 'a', 'video': [1]}]}, 'video must be'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0]}}]}, 'camera a: sim: position'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, -1]}}]}, 'z above the floor'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2], 'tilt': [0, 1.0], 'lens': 'x'}}]}, 'tilt'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, float('nan')]}}]}, 'position'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2]}}]}, 'lens must name'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2], 'lens': 'x', 'height': 2}}]}, r'unknown key\(s\) height'),
+    ({'cameras': [{'name': 'c%d' % k} for k in range(65)]}, 'at most 64'),
+])
+def test_a_wrong_description_is_refused_saying_what_and_where(document, message):
+    with pytest.raises(ArenaError, match=message) as error:
+        arena_from_document(document, '/lab/arena.yaml')
+    assert str(error.value).startswith('arena description /lab/arena.yaml: ')
+
+
+def test_an_unreadable_description_is_refused(tmp_path):
+    with pytest.raises(ArenaError, match='cannot be read'):
+        load_arena(str(tmp_path / 'missing.yaml'))
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('cameras: [name: a')
+    with pytest.raises(ArenaError, match='cannot be read'):
+        load_arena(str(broken))
+
+
+def test_the_simulator_refuses_a_camera_it_cannot_place(tmp_path):
+    path = tmp_path / 'arena.yaml'
+    path.write_text(yaml.safe_dump({'cameras': [{'name': 'real_only', 'vimba': {'ip': '10.0.0.2'}}]}))
+    with pytest.raises(ArenaError, match='camera real_only has no sim block'):
+        load_layout(str(path))

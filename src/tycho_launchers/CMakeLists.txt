@@ -2,6 +2,9 @@ cmake_minimum_required(VERSION 3.0.2)
 project(tycho_launchers)
 
 find_package(catkin REQUIRED)
+catkin_python_setup()
 catkin_package()
 
+catkin_install_python(PROGRAMS nodes/cameras
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -9,6 +9,10 @@
   <!-- Every package whose nodes the launch files run. robot_localization (fusion:=robot_localization, the
        default), avt_vimba_camera and image_proc (camera:=vimba) are not packaged on Debian: there use
        fusion:=builtin and the simulated cameras, or build them from source. -->
+  <exec_depend>tycho_common</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>roslaunch</exec_depend>
+  <exec_depend>rospkg</exec_depend>
   <exec_depend>tycho_cropper</exec_depend>
   <exec_depend>tycho_fusion</exec_depend>
   <exec_depend>tycho_monitor</exec_depend>

@@ -2,17 +2,13 @@
 import os
 
 import pytest
-import roslaunch.config
-import rospkg
 import yaml
 
-LAUNCHERS = rospkg.RosPack().get_path('tycho_launchers')
+from launch_tree import LAUNCHERS, load_tree
 
 
 def load(launch_file, **args):
-    argv = ['%s:=%s' % kv for kv in args.items()]
-    return roslaunch.config.load_config_default([(os.path.join(LAUNCHERS, 'launch', launch_file), argv)], None,
-                                                verbose=False)
+    return load_tree(launch_file, ['%s:=%s' % kv for kv in args.items()])
 
 
 def ukf_keys(name='ukf_tycho.yaml'):

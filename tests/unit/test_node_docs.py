@@ -75,15 +75,13 @@ def config_keys(*names):
 
 
 def test_the_launch_files_set_only_parameters_their_nodes_read():
-    import roslaunch.config
-    launchers = os.path.join(SOURCES, 'tycho_launchers', 'launch')
+    from launch_tree import load_tree
     # Files shared with another reader: the ArUco detector's fields, robot_localization's configuration.
     shared = {'tracker': config_keys('tracker_detector.yaml'),
               'fusion': config_keys('ukf_tycho.yaml', 'ukf_tycho_absolute.yaml')}
     unknown, seen = [], set()
     for launch_file, argv in LAUNCH_CONFIGURATIONS:
-        config = roslaunch.config.load_config_default([(os.path.join(launchers, launch_file), argv)], None,
-                                                      verbose=False)
+        config = load_tree(launch_file, argv)
         for node in config.nodes:
             if node_script(node.package, node.type) is None:
                 continue

@@ -1,10 +1,14 @@
 <launch>
-  <!-- One camera during the transformer calibration, included by transformer_calibration.launch inside
-       namespace camera_<index>: [real camera driver] → tracker → calibrator. -->
-  <arg name="index" doc="camera index: 0, 1 or 2"/>
+  <!-- One camera during the transformer calibration, started by the cameras node
+       (transformer_calibration.launch) inside the camera's namespace: [camera source] → tracker →
+       calibrator. -->
+  <arg name="index" doc="the camera's place in the arena description (0, 1, ...)"/>
+  <arg name="name" doc="the camera's name in the arena description: its namespace and file names"/>
+  <arg name="video" doc="video: this camera's video file or webcam"/>
+  <arg name="intrinsics" doc="camera_calibration's file of this camera"/>
   <arg name="camera" doc="vimba | sim"/>
   <arg name="camera_output" default="raw" doc="sim: raw (Bayer images through image_proc) | rectified (no image_proc)"/>
-  <arg name="calibration_dir" doc="where camera_INDEX_transformer.yaml is written"/>
+  <arg name="calibration_dir" doc="where NAME_transformer.yaml is written"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the calibrator reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="frames" doc="qualifying frames averaged"/>
@@ -22,7 +26,7 @@
   </node>
   <node pkg="tycho_transformer" type="calibrator" name="calibrator" output="screen" clear_params="true">
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
-    <param name="output_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
+    <param name="output_file" value="$(arg calibration_dir)/$(arg name)_transformer.yaml"/>
     <param name="frames" value="$(arg frames)"/>
     <param name="max_residual_mm" value="$(arg max_residual_mm)"/>
     <param name="camera_pose" value="$(arg camera_pose)"/>

@@ -1,12 +1,18 @@
 <launch>
-  <!-- One camera's pipeline, included by multi_camera.launch inside namespace camera_<index>:
-       [real camera driver] → [cropper] → tracker → transformer. -->
-  <arg name="index" doc="camera index: 0, 1 or 2"/>
-  <arg name="camera" doc="vimba (the real camera driver) | sim (the simulated arena, started once elsewhere) | video (image_publisher; camera_source.launch)"/>
+  <!-- One camera's pipeline, started by the cameras node (multi_camera.launch) inside the camera's
+       namespace for each camera of the arena description: [camera source] → [cropper] → tracker →
+       transformer. -->
+  <arg name="index" doc="the camera's place in the arena description (0, 1, ...)"/>
+  <arg name="name" doc="the camera's name in the arena description: its namespace, frame and file names"/>
+  <arg name="camera" doc="vimba (the real camera driver, started beside this) | sim (the simulated arena, started once elsewhere) | video (image_publisher; camera_source.launch)"/>
+  <arg name="video" doc="video: this camera's video file or webcam"/>
+  <arg name="video_fps" doc="video: frames published per second"/>
+  <arg name="video_dir" doc="non-empty: this camera's debayered images also go to VIDEO_DIR/NAME.mkv"/>
+  <arg name="intrinsics" doc="camera_calibration's file of this camera (video: the video's camera)"/>
   <arg name="camera_output" default="raw" doc="sim: raw (Bayer images through image_proc) | rectified (no image_proc)"/>
-  <arg name="crop" doc="true: only the region of interest of crop_dir/camera_INDEX_cropper.yaml is tracked"/>
-  <arg name="crop_dir" doc="directory of camera_INDEX_cropper.yaml"/>
-  <arg name="calibration_dir" doc="directory of camera_INDEX_transformer.yaml"/>
+  <arg name="crop" doc="true: only the region of interest of crop_dir/NAME_cropper.yaml is tracked"/>
+  <arg name="crop_dir" doc="directory of NAME_cropper.yaml"/>
+  <arg name="calibration_dir" doc="directory of NAME_transformer.yaml"/>
   <arg name="detector_config" doc="YAML of ArUco detector parameters for the tracker"/>
   <arg name="subpixel_corners" doc="true: the transformer reads tracker/marker_corners (tycho_msgs/MarkerCorners)"/>
   <arg name="tracker_image" default="image_rect" doc="what the tracker reads: image_rect (image_proc's grey image) | image_rect_color"/>
@@ -19,18 +25,18 @@
   <!-- The tracker masks its images itself with the cropper's file (no second copy of every image);
        the cropper still serves image_cropped to any other consumer, on demand. -->
   <node if="$(arg crop)" pkg="tycho_cropper" type="cropper" name="cropper" output="screen" clear_params="true">
-    <param name="polygon_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
+    <param name="polygon_file" value="$(arg crop_dir)/$(arg name)_cropper.yaml"/>
   </node>
   <node pkg="tycho_tracker" type="tracker" name="tracker" output="screen" clear_params="true">
     <remap from="camera/image_rect" to="camera/$(arg tracker_image)"/>
     <param name="crop" value="$(arg crop)"/>
     <param name="search" value="$(arg search)"/>
-    <param if="$(arg crop)" name="crop_file" value="$(arg crop_dir)/camera_$(arg index)_cropper.yaml"/>
+    <param if="$(arg crop)" name="crop_file" value="$(arg crop_dir)/$(arg name)_cropper.yaml"/>
     <rosparam command="load" file="$(arg detector_config)"/>
   </node>
   <node pkg="tycho_transformer" type="transformer" name="transformer" output="screen" clear_params="true">
     <param name="subpixel_corners" value="$(arg subpixel_corners)"/>
-    <param name="calibration_file" value="$(arg calibration_dir)/camera_$(arg index)_transformer.yaml"/>
+    <param name="calibration_file" value="$(arg calibration_dir)/$(arg name)_transformer.yaml"/>
     <param name="yaw_estimate" value="$(arg yaw_estimate)"/>
     <param name="use_camera_pose" value="$(arg camera_model)"/>
     <param unless="$(arg id_confirmation)" name="confirm_count" value="1"/>

@@ -4,6 +4,7 @@
        Left click adds a vertex, Backspace (Ctrl-Z) removes the last, right click or Enter closes the
        polygon (3 vertices at least) and writes crop_dir/camera_<i>_cropper.yaml, Esc cancels that camera
        (its file untouched). The launch ends by itself once every window is done. -->
+  <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
   <arg name="ratio" default="0.8" doc="display scale of the images (0.8: 1620 × 1220 shown as 1296 × 976)"/>
   <arg name="crop_dir"
@@ -21,6 +22,7 @@
     <param name="timeout" value="$(arg timeout)"/>
   </node>
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
+    <arg name="arena" value="$(arg arena)"/>
     <arg name="scenario" value="robots"/>
     <arg name="robot_count" value="$(arg robot_count)"/>
     <arg name="realism" value="$(arg realism)"/>
@@ -28,13 +30,13 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="camera_output" value="$(arg camera_output)"/>
   </include>
-  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_cropper_calibration.launch" pass_all_args="true">
-    <arg name="index" value="0"/>
-  </include>
-  <include ns="camera_1" file="$(find tycho_launchers)/launch/camera_cropper_calibration.launch" pass_all_args="true">
-    <arg name="index" value="1"/>
-  </include>
-  <include ns="camera_2" file="$(find tycho_launchers)/launch/camera_cropper_calibration.launch" pass_all_args="true">
-    <arg name="index" value="2"/>
-  </include>
+  <!-- Every camera of the arena description: its source and camera_cropper_calibration.launch, in its namespace. -->
+  <node pkg="tycho_launchers" type="cameras" name="cameras" output="screen" required="true" clear_params="true">
+    <param name="arena" value="$(arg arena)"/>
+    <param name="pipeline" value="camera_cropper_calibration.launch"/>
+    <param name="args/camera" value="$(arg camera)"/>
+    <param name="args/camera_output" value="$(arg camera_output)"/>
+    <param name="args/ratio" value="$(arg ratio)"/>
+    <param name="args/crop_dir" value="$(arg crop_dir)" type="str"/>
+  </node>
 </launch>

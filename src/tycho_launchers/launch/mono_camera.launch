@@ -1,7 +1,9 @@
 <launch>
   <!-- One Allied Vision GigE camera through avt_vimba_camera (template of its release 1.1.0), with
-       image_proc (image_proc.launch) debayering and rectifying into camera/image_rect(_color). Included, inside the
-       camera_<i> namespace, by mono_camera_<i>.launch, which sets the per-camera values. -->
+       image_proc (image_proc.launch) debayering and rectifying into camera/image_rect(_color). Started inside
+       each camera's namespace by the cameras node (multi_camera.launch and the calibrations) with the
+       camera's vimba settings from the arena description (ip, guid, ...), frame_id its name and
+       camera_info_url its intrinsics. -->
   <arg name="name" default="camera"/>
   <arg name="ip" doc="camera IP address (Vimba Viewer shows it)"/>
   <arg name="guid" doc="camera GUID (Vimba Viewer shows it)"/>

@@ -3,6 +3,8 @@
          roslaunch tycho_launchers multi_camera.launch [camera:=vimba|sim] [crop:=false]
        Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
        of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
+  <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
+  <arg name="cameras" default="" doc="comma-separated names of the arena description's cameras to start (e.g. camera_0); empty: all"/>
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena; video: video files or webcams (videos)"/>
   <arg name="crop" default="false" doc="true: track only each camera's region of interest (cropper_calibration.launch makes them)"/>
   <arg name="crop_dir"
@@ -19,10 +21,10 @@
   <arg name="search" default="regions" doc="regions: each tracker searches around its tags' predicted positions and one eighth of the image per frame (a new tag is found within 16 frames, 1.1 s at 15 fps, 99 % of them within 8, 0.53 s; tycho_tracker.regions); full: the whole image every frame, as the original"/>
   <arg name="tracker_image" default="image_rect" doc="what the trackers read: image_rect (image_proc's rectified grey image: a third of the bytes) | image_rect_color"/>
   <arg name="subpixel_corners" default="true" doc="true: transformers read the trackers' sub-pixel corners (tracker/marker_corners); false: whole pixels (tracker/positions_stamped), as the original"/>
-  <arg name="videos" default="" doc="video: comma-separated, one per camera index 0, 1, 2: a video file (e.g. one video_dir recorded), or a webcam's device (/dev/video0) or number; a camera left empty (or off the end) is not started"/>
+  <arg name="videos" default="" doc="video: comma-separated, one per camera of the arena description in its order: a video file (e.g. one video_dir recorded), or a webcam's device (/dev/video0) or number; empty: the description's videos; a camera left without one is not started"/>
   <arg name="video_fps" default="15" doc="video: frames published per second"/>
-  <arg name="camera_info_dir" default="$(find tycho_launchers)/config" doc="video: directory of the cameras' intrinsics, camera_I_calibration.yaml (camera_calibration's; tycho_sim/config for a video of the simulated arena)"/>
-  <arg name="video_dir" default="" doc="non-empty: every camera's debayered images also go to VIDEO_DIR/camera_I.mkv (lossless; camera:=video videos:=… plays them back); vimba, or sim with camera_output raw"/>
+  <arg name="camera_info_dir" default="" doc="non-empty: the cameras' intrinsics are DIR/NAME_calibration.yaml (camera_calibration's; tycho_sim/config for a video of the simulated arena) instead of the arena description's"/>
+  <arg name="video_dir" default="" doc="non-empty: every camera's debayered images also go to VIDEO_DIR/NAME.mkv (lossless; camera:=video videos:=… plays them back); vimba, or sim with camera_output raw"/>
   <arg name="fusion" default="robot_localization"
        doc="robot_localization: one ukf_localization_node per tag (the original); builtin: tycho_fusion, one node for all tags (where robot_localization is not packaged); none"/>
   <arg name="ukf_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml"
@@ -61,6 +63,7 @@
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="camera_outages" value="$(arg camera_outages)"/>
     <arg name="camera_info_dir" value="$(arg sim_camera_info_dir)"/>
+    <arg name="arena" value="$(arg arena)"/>
     <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
     <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
   </include>
@@ -89,16 +92,26 @@
     <arg name="min_free_gb" value="$(arg min_free_gb)"/>
   </include>
 
-  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[0].strip() != '')" ns="camera_0"
-           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="0"/>
-  </include>
-  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[1].strip() != '')" ns="camera_1"
-           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="1"/>
-  </include>
-  <include if="$(eval camera != 'video' or (videos.split(',') + [''] * 3)[2].strip() != '')" ns="camera_2"
-           file="$(find tycho_launchers)/launch/camera_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="2"/>
-  </include>
+  <!-- Every camera of the arena description: its source and camera_pipeline.launch, in its namespace. -->
+  <node pkg="tycho_launchers" type="cameras" name="cameras" output="screen" required="true" clear_params="true">
+    <param name="arena" value="$(arg arena)"/>
+    <param name="pipeline" value="camera_pipeline.launch"/>
+    <rosparam param="only" subst_value="true">$(eval cameras.split(','))</rosparam>
+    <param name="args/camera" value="$(arg camera)"/>
+    <param name="args/camera_output" value="$(arg camera_output)"/>
+    <param name="args/crop" value="$(arg crop)"/>
+    <param name="args/crop_dir" value="$(arg crop_dir)" type="str"/>
+    <param name="args/calibration_dir" value="$(arg calibration_dir)" type="str"/>
+    <param name="args/detector_config" value="$(arg detector_config)" type="str"/>
+    <param name="args/subpixel_corners" value="$(arg subpixel_corners)"/>
+    <param name="args/tracker_image" value="$(arg tracker_image)"/>
+    <param name="args/search" value="$(arg search)"/>
+    <param name="args/yaw_estimate" value="$(arg yaw_estimate)"/>
+    <param name="args/camera_model" value="$(arg camera_model)"/>
+    <param name="args/id_confirmation" value="$(arg id_confirmation)"/>
+    <param name="args/videos" value="$(arg videos)" type="str"/>
+    <param name="args/video_fps" value="$(arg video_fps)"/>
+    <param name="args/camera_info_dir" value="$(arg camera_info_dir)" type="str"/>
+    <param name="args/video_dir" value="$(arg video_dir)" type="str"/>
+  </node>
 </launch>

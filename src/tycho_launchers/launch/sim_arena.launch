@@ -4,6 +4,7 @@
        /camera_<i>/camera/camera_info (camera_source.launch runs image_proc on them), or with
        camera_output rectified, image_proc's /camera_<i>/camera/image_rect_color drawn directly;
        ground truth on /sim/epuck_<j>/ground_truth. -->
+  <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: the simulated cameras are its cameras' sim blocks"/>
   <arg name="scenario" default="robots" doc="robots | static | calibration_board | dictionary | checkerboard (camera_calibration's board carried through the views)"/>
   <arg name="checkerboard_camera" default="" doc="scenario checkerboard: the camera whose view the board tours (camera_0 …); empty: each in turn"/>
   <arg name="robot_count" default="20" doc="number of e-pucks (robots, static)"/>
@@ -22,6 +23,7 @@
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="tycho_sim" type="arena" name="sim_arena" output="screen" required="true">
+    <param name="arena" value="$(arg arena)"/>
     <param name="scenario" value="$(arg scenario)"/>
     <param name="robot_count" value="$(arg robot_count)"/>
     <rosparam param="robot_ids" subst_value="true">$(arg robot_ids)</rosparam>

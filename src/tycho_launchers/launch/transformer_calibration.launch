@@ -7,6 +7,7 @@
        says which parts of its image still lack a placement and writes camera_<i>_transformer.yaml
        into calibration_dir. The launch ends by itself once all three are done (or after the
        supervisor's timeout). -->
+  <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena's board"/>
   <arg name="calibration_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
@@ -32,6 +33,7 @@
     <param name="timeout" value="$(arg timeout)"/>
   </node>
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
+    <arg name="arena" value="$(arg arena)"/>
     <arg name="scenario" value="calibration_board"/>
     <arg name="realism" value="$(arg realism)"/>
     <arg name="camera_output" value="$(arg camera_output)"/>
@@ -40,13 +42,19 @@
     <arg name="robot_count" value="$(arg robot_count)"/>
     <arg name="seed" value="$(arg seed)"/>
   </include>
-  <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="0"/>
-  </include>
-  <include ns="camera_1" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="1"/>
-  </include>
-  <include ns="camera_2" file="$(find tycho_launchers)/launch/camera_calibration_pipeline.launch" pass_all_args="true">
-    <arg name="index" value="2"/>
-  </include>
+  <!-- Every camera of the arena description: its source and camera_calibration_pipeline.launch, in its namespace. -->
+  <node pkg="tycho_launchers" type="cameras" name="cameras" output="screen" required="true" clear_params="true">
+    <param name="arena" value="$(arg arena)"/>
+    <param name="pipeline" value="camera_calibration_pipeline.launch"/>
+    <param name="args/camera" value="$(arg camera)"/>
+    <param name="args/camera_output" value="$(arg camera_output)"/>
+    <param name="args/calibration_dir" value="$(arg calibration_dir)" type="str"/>
+    <param name="args/detector_config" value="$(arg detector_config)" type="str"/>
+    <param name="args/subpixel_corners" value="$(arg subpixel_corners)"/>
+    <param name="args/frames" value="$(arg frames)"/>
+    <param name="args/max_residual_mm" value="$(arg max_residual_mm)"/>
+    <param name="args/camera_pose" value="$(arg camera_pose)"/>
+    <param name="args/min_placements" value="$(arg min_placements)"/>
+    <param name="args/min_cells" value="$(arg min_cells)"/>
+  </node>
 </launch>

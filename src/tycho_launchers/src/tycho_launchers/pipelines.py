@@ -1,0 +1,78 @@
+"""The camera pipelines of an arena description as a roslaunch tree: for each camera, in its namespace,
+its source (the Vimba driver with the description's settings, when camera is vimba) and one include
+of a per-camera launch file (camera_pipeline.launch, or a calibration's) with the arguments every
+camera shares and its own: index, name, video, intrinsics. roslaunch cannot loop over a list it
+reads from a file, so the tree is written here and handed to roslaunch's API (nodes/cameras)."""
+import os
+import xml.etree.ElementTree as ElementTree
+
+from tycho_common.arena import ArenaError, load_arena
+
+#: Arguments the per-camera launch files take from the description, not from the shared ones.
+PER_CAMERA_ARGS = ('index', 'name', 'video', 'intrinsics')
+
+
+def launch_value(value):
+    """A YAML value as roslaunch writes it in an argument."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
+
+
+def selected_cameras(arena, only=()):
+    """The cameras of `arena` named in `only` (all when empty), in the description's order."""
+    names = [camera.name for camera in arena.cameras]
+    unknown = [name for name in only if name not in names]
+    if unknown:
+        raise ArenaError('arena description %s has no camera %s (it has %s)'
+                         % (arena.path, ', '.join(unknown), ', '.join(names)))
+    return [camera for camera in arena.cameras if not only or camera.name in only]
+
+
+def camera_args(camera, shared):
+    """The arguments of `camera`'s include: the shared ones, then its own. A video given on the command
+    line (shared 'videos', one per camera in the description's order) replaces the description's;
+    a camera_info_dir replaces the description's intrinsics by <dir>/<name>_calibration.yaml."""
+    args = {k: launch_value(v) for k, v in shared.items() if k not in ('videos', 'camera_info_dir')}
+    videos = [v.strip() for v in str(shared.get('videos', '')).split(',')] if shared.get('videos') else []
+    video = videos[camera.index] if camera.index < len(videos) else camera.video
+    info_dir = str(shared.get('camera_info_dir', '') or '')
+    args.update(index=str(camera.index), name=camera.name, video=video,
+                intrinsics='%s/%s_calibration.yaml' % (info_dir.rstrip('/'), camera.name) if info_dir
+                else camera.intrinsics)
+    return args
+
+
+def camera_pipelines_xml(arena, pipeline_file, shared, only=(), vimba_file=None):
+    """The launch XML of every selected camera's pipeline. A camera:=video camera without a video is
+    left out (a lab may film with fewer cameras than the arena has)."""
+    cameras = selected_cameras(arena, only)
+    kind = launch_value(shared.get('camera', ''))
+    root = ElementTree.Element('launch')
+    for camera in cameras:
+        args = camera_args(camera, shared)
+        if kind == 'video' and not args['video']:
+            continue
+        group = ElementTree.SubElement(root, 'group', ns=camera.name)
+        if kind == 'vimba':
+            if not camera.vimba:
+                raise ArenaError('arena description %s: camera %s has no vimba settings (ip, guid) for camera:=vimba'
+                                 % (arena.path, camera.name))
+            driver = ElementTree.SubElement(group, 'include', file=vimba_file)
+            settings = dict(camera.vimba, frame_id=camera.name, camera_info_url='file://' + args['intrinsics'])
+            for key, value in settings.items():
+                ElementTree.SubElement(driver, 'arg', name=key, value=launch_value(value))
+        include = ElementTree.SubElement(group, 'include', file=pipeline_file)
+        for key, value in args.items():
+            ElementTree.SubElement(include, 'arg', name=key, value=value)
+    return ElementTree.tostring(root, encoding='unicode')
+
+
+def pipelines_xml_of(params, launch_dir):
+    """(the cameras started, launch XML) of the cameras node's parameters {arena, pipeline, args, only};
+    the per-camera launch file and mono_camera.launch are found in `launch_dir` unless given as paths."""
+    arena = load_arena(params.get('arena') or None)
+    pipeline = os.path.join(launch_dir, params.get('pipeline') or 'camera_pipeline.launch')
+    only = [str(name).strip() for name in params.get('only') or [] if str(name).strip()]
+    return selected_cameras(arena, only), camera_pipelines_xml(arena, pipeline, params.get('args') or {}, only,
+                                                               os.path.join(launch_dir, 'mono_camera.launch'))

@@ -1,0 +1,30 @@
+"""The launch tree as roslaunch reads it (no ROS master), with the camera pipelines that the cameras
+node generates from the arena description expanded into it."""
+import os
+
+import roslaunch.config
+import rospkg
+
+from tycho_launchers.pipelines import pipelines_xml_of
+
+LAUNCHERS = rospkg.RosPack().get_path('tycho_launchers')
+CAMERAS_NODE = '/cameras/'
+
+
+def load_tree(launch_file, argv=()):
+    """roslaunch's config of `launch_file` (in tycho_launchers/launch) with `argv` ['name:=value'],
+    and of every camera pipeline its cameras node would start."""
+    files = [(os.path.join(LAUNCHERS, 'launch', launch_file), list(argv))]
+    config = roslaunch.config.load_config_default(files, None, verbose=False)
+    params = {}
+    for key, param in config.params.items():
+        if key.startswith(CAMERAS_NODE):
+            parts = key[len(CAMERAS_NODE):].split('/')
+            if parts[0] == 'args':
+                params.setdefault('args', {})[parts[1]] = param.value
+            else:
+                params[parts[0]] = param.value
+    if not params:
+        return config
+    _, xml = pipelines_xml_of(params, os.path.join(LAUNCHERS, 'launch'))
+    return roslaunch.config.load_config_default(files, None, roslaunch_strs=[xml], verbose=False)

@@ -19,11 +19,11 @@ def load_tree(launch_file, argv=()):
     params = {}
     for key, param in config.params.items():
         if key.startswith(CAMERAS_NODE):
-            parts = key[len(CAMERAS_NODE):].split('/')
-            if parts[0] == 'args':
-                params.setdefault('args', {})[parts[1]] = param.value
-            else:
-                params[parts[0]] = param.value
+            *path, name = key[len(CAMERAS_NODE):].split('/')
+            table = params
+            for part in path:
+                table = table.setdefault(part, {})
+            table[name] = param.value
     if not params:
         return config
     _, xml = pipelines_xml_of(params, os.path.join(LAUNCHERS, 'launch'))

@@ -7,7 +7,7 @@ fusion is judged on the same measurements every time.
    quarter of real time, so that every frame is processed; rosbag record of every camera's tag_poses,
    view and per-tag odom, and of the ground truth.
 2. Replay: the fusion alone (builtin: tycho_fusion with --config; robot_localization: the launch
-   tree's ukf_chain.launch with --config, where it is installed), `rosbag play --clock` at real time,
+   tree's filters (tycho_launchers.pipelines) with --config, where it is installed), `rosbag play --clock` at real time,
    every fused pose recorded and scored against the ground truth at its stamp: position RMSE, p95,
    max, share above 3 mm, yaw RMSE; overall and split by what the robot was doing — moving, stopped,
    or stopping/starting (tycho_sim.evaluation.motion_phases).
@@ -62,9 +62,15 @@ def fusion_launch(fusion, config, robots, directory):
         body = ('<node pkg="tycho_fusion" type="fusion" name="fusion" output="screen" clear_params="true">'
                 '<rosparam command="load" file="%s"/><rosparam param="tags">%s</rosparam></node>'
                 % (config, list(range(robots))))
-    else:
-        body = ('<include file="$(find tycho_launchers)/launch/ukf_chain.launch"><arg name="tag" value="0"/>'
-                '<arg name="last_tag" value="%d"/><arg name="config" value="%s"/></include>' % (robots - 1, config))
+    else:   # the filters multi_camera.launch's cameras node starts
+        import xml.etree.ElementTree as ElementTree
+        import yaml
+        from tycho_common.arena import load_arena
+        from tycho_launchers.pipelines import robot_localization_nodes
+        root = ElementTree.Element('launch')
+        with open(config) as stream:
+            robot_localization_nodes(load_arena(), yaml.safe_load(stream), range(robots), root)
+        body = ''.join(ElementTree.tostring(node, encoding='unicode') for node in root)
     path = os.path.join(directory, 'fusion.launch')
     with open(path, 'w') as stream:
         stream.write('<launch><param name="/use_sim_time" value="true"/>%s</launch>' % body)

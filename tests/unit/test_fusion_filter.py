@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tycho_fusion.config import FusionConfigError, frames_topic, fusion_config, view_topic
+from tycho_fusion.config import FusionConfigError, camera_inputs, frames_topic, fusion_config, view_topic
 from tycho_fusion.engine import FusionEngine
 from tycho_fusion.filter import VX, VY, VYAW, X, Y, YAW
 
@@ -338,6 +338,23 @@ def test_configuration_checks_and_topics():
     assert config.frequency == pytest.approx(30.0)
     assert frames_topic('camera_2/odom') == '/camera_2/tag_poses' and view_topic('/camera_2/odom') == '/camera_2/view'
     assert frames_topic('odom') == '/tag_poses'
+
+
+def test_one_input_per_camera_of_an_arena_description():
+    five = camera_inputs(dict(UKF_TYCHO, odom1_queue_size=3), ['centre', 'north', 'east', 'south', 'west'])
+    assert [five['odom%d' % k] for k in range(5)] == ['%s/odom' % n for n in ('centre', 'north', 'east', 'south', 'west')]
+    # The configuration's own settings for the cameras it has, odom0's for the others.
+    assert [five['odom%d_differential' % k] for k in range(5)] == [True, True, False, True, True]
+    assert 'odom1_queue_size' in five and not any('odom%d_queue_size' % k in five for k in (0, 2, 3, 4))
+    assert {k: v for k, v in five.items() if not k[4:5].isdigit()} == \
+        {k: v for k, v in UKF_TYCHO.items() if not k[4:5].isdigit()}
+    assert [s.topic for s in fusion_config(five).sensors] == ['%s/odom' % n for n in ('centre', 'north', 'east', 'south', 'west')]
+    one = camera_inputs(UKF_TYCHO, ['webcam'], '/%s/epuck_3/odom')
+    assert sorted(k for k in one if k[4:5].isdigit()) == ['odom0', 'odom0_config', 'odom0_differential']
+    assert one['odom0'] == '/webcam/epuck_3/odom'
+    with pytest.raises(FusionConfigError, match='no odom0'):
+        camera_inputs({k: v for k, v in UKF_TYCHO.items() if not k.startswith('odom0')}, ['a'])
+    assert camera_inputs(UKF_TYCHO, ['camera_0', 'camera_1', 'camera_2']) == UKF_TYCHO
 
 
 def test_output_bytes_decode_as_genpy_messages():

@@ -21,8 +21,11 @@ def robot_localization_params(config, j):
     return {k[len(prefix):]: p.value for k, p in config.params.items() if k.startswith(prefix)}
 
 
+CAMERA_TOPICS = ('odom0', 'odom1', 'odom2')
+
+
 @pytest.mark.parametrize('name', ['ukf_tycho_absolute.yaml', 'ukf_tycho.yaml'])
-def test_fifty_robot_localization_nodes_with_their_parameters_and_remaps(name):
+def test_fifty_robot_localization_nodes_with_their_parameters_and_inputs(name):
     args = {} if name == 'ukf_tycho_absolute.yaml' else {'ukf_config': os.path.join(LAUNCHERS, 'config', name)}
     config = load('multi_camera.launch', camera='sim', **args)    # the default: ukf_tycho_absolute.yaml
     ukf = [n for n in config.nodes if n.type == 'ukf_localization_node']
@@ -31,10 +34,10 @@ def test_fifty_robot_localization_nodes_with_their_parameters_and_remaps(name):
     for j in range(50):
         (node,) = [n for n in ukf if n.namespace == '/epuck_%d/' % j]
         assert (node.package, node.name) == ('robot_localization', 'ukf_se')
-        assert set(map(tuple, node.remap_args)) == {('camera_%d/odom' % i, '/camera_%d/epuck_%d/odom' % (i, j)) for i in range(3)}
         params = robot_localization_params(config, j)
         assert params.pop('base_link_frame') == 'base_link_%d' % j
-        assert params == {k: v for k, v in expected.items() if k != 'base_link_frame'}
+        assert [params.pop(k) for k in CAMERA_TOPICS] == ['/camera_%d/epuck_%d/odom' % (i, j) for i in range(3)]
+        assert params == {k: v for k, v in expected.items() if k != 'base_link_frame' and k not in CAMERA_TOPICS}
         assert '/epuck_%d/ukf_se/' % j in config.clear_params
 
 
@@ -55,7 +58,8 @@ def test_ukf_yaml_has_every_key_of_the_original():
 def test_the_default_robot_localization_configuration_changes_what_its_comments_explain_and_nothing_else():
     config = load('multi_camera.launch', camera='sim', first_tag=4, last_tag=4)
     params, original = robot_localization_params(config, 4), ukf_keys()
-    changed = {k: v for k, v in params.items() if original.get(k) != v and k != 'base_link_frame'}
+    changed = {k: v for k, v in params.items()
+               if original.get(k) != v and k != 'base_link_frame' and k not in CAMERA_TOPICS}
     assert changed == {
         # Every camera absolute: no dead reckoning from differences when camera 2 is lost (yaw flip, NaN).
         'odom0_differential': False, 'odom1_differential': False,

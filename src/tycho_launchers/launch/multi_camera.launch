@@ -71,14 +71,12 @@
   <!-- A video is played on the wall clock (image_publisher stamps each frame as it sends it). -->
   <param if="$(eval camera == 'video')" name="/use_sim_time" value="false"/>
 
-  <include if="$(eval fusion == 'robot_localization')" file="$(find tycho_launchers)/launch/ukf_chain.launch">
-    <arg name="tag" value="$(arg first_tag)"/>
-    <arg name="last_tag" value="$(arg last_tag)"/>
-    <arg name="config" value="$(arg ukf_config)"/>
-  </include>
+  <!-- robot_localization's filters, one per tag, each with one input per camera of the arena description,
+       are started by the cameras node below. -->
   <node if="$(eval fusion == 'builtin')" pkg="tycho_fusion" type="fusion" name="fusion" output="screen"
         clear_params="true">
     <rosparam command="load" file="$(arg builtin_config)"/>
+    <param name="arena" value="$(arg arena)"/>
     <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
   </node>
 
@@ -97,6 +95,9 @@
     <param name="arena" value="$(arg arena)"/>
     <param name="pipeline" value="camera_pipeline.launch"/>
     <rosparam param="only" subst_value="true">$(eval cameras.split(','))</rosparam>
+    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/config" value="$(arg ukf_config)"/>
+    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/first_tag" value="$(arg first_tag)"/>
+    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/last_tag" value="$(arg last_tag)"/>
     <param name="args/camera" value="$(arg camera)"/>
     <param name="args/camera_output" value="$(arg camera_output)"/>
     <param name="args/crop" value="$(arg crop)"/>

@@ -1,5 +1,6 @@
 """The robot_localization keys the built-in fusion reads (the same ukf_tycho.yaml), checked once."""
 import collections
+import re
 
 import numpy as np
 
@@ -73,6 +74,30 @@ def fusion_config(params):
                         sensors=tuple(sensors),
                         process_noise=planar_part(noise),
                         initial_covariance=planar_part(initial))
+
+
+def camera_inputs(params, camera_names, topic='%s/odom'):
+    """robot_localization parameters `params` with one odomK input per camera of an arena description,
+    in its order: camera k's topic is `topic` % its name, and its settings (odomK_config, _differential,
+    ...) are the configuration's odomK ones where it has an odomK, else odom0's. A configuration written
+    for three cameras thus serves any number: with every camera absolute, as in ukf_tycho_absolute.yaml,
+    each new camera is fused like the others."""
+    if 'odom0' not in params:
+        raise FusionConfigError('the configuration has no odom0 input to take the cameras\' settings from')
+    odom = re.compile(r'^odom(\d+)(_.*)?$')
+    settings = collections.defaultdict(dict)
+    out = {}
+    for key, value in params.items():
+        match = odom.match(key)
+        if match:
+            settings[int(match.group(1))][match.group(2) or ''] = value
+        else:
+            out[key] = value
+    for k, name in enumerate(camera_names):
+        source = settings[k] if k in settings else settings[0]
+        for suffix, value in source.items():
+            out['odom%d%s' % (k, suffix)] = topic % name if suffix == '' else value
+    return out
 
 
 def camera_namespace(sensor_topic):

@@ -1,12 +1,16 @@
-"""The camera pipelines of an arena description as a roslaunch tree: for each camera, in its namespace,
-its source (the Vimba driver with the description's settings, when camera is vimba) and one include
-of a per-camera launch file (camera_pipeline.launch, or a calibration's) with the arguments every
-camera shares and its own: index, name, video, intrinsics. roslaunch cannot loop over a list it
+"""What an arena description has one of per camera, as a roslaunch tree: for each camera, in its
+namespace, its source (the Vimba driver with the description's settings, when camera is vimba) and
+one include of a per-camera launch file (camera_pipeline.launch, or a calibration's) with the
+arguments every camera shares and its own: index, name, video, intrinsics; and robot_localization's
+filters, one per tag, each with one odomN input per camera. roslaunch cannot loop over a list it
 reads from a file, so the tree is written here and handed to roslaunch's API (nodes/cameras)."""
 import os
 import xml.etree.ElementTree as ElementTree
 
-from tycho_common.arena import ArenaError, load_arena
+import yaml
+
+from tycho_common.arena import ArenaError, camera_names, load_arena
+from tycho_fusion.config import FusionConfigError, camera_inputs
 
 #: Arguments the per-camera launch files take from the description, not from the shared ones.
 PER_CAMERA_ARGS = ('index', 'name', 'video', 'intrinsics')
@@ -43,12 +47,13 @@ def camera_args(camera, shared):
     return args
 
 
-def camera_pipelines_xml(arena, pipeline_file, shared, only=(), vimba_file=None):
-    """The launch XML of every selected camera's pipeline. A camera:=video camera without a video is
-    left out (a lab may film with fewer cameras than the arena has)."""
+def camera_pipelines_xml(arena, pipeline_file, shared, only=(), vimba_file=None, root=None):
+    """The launch XML of every selected camera's pipeline (added to `root`, an ElementTree 'launch'
+    element, if given). A camera:=video camera without a video is left out (a lab may film with fewer
+    cameras than the arena has)."""
     cameras = selected_cameras(arena, only)
     kind = launch_value(shared.get('camera', ''))
-    root = ElementTree.Element('launch')
+    root = ElementTree.Element('launch') if root is None else root
     for camera in cameras:
         args = camera_args(camera, shared)
         if kind == 'video' and not args['video']:
@@ -68,11 +73,35 @@ def camera_pipelines_xml(arena, pipeline_file, shared, only=(), vimba_file=None)
     return ElementTree.tostring(root, encoding='unicode')
 
 
+def robot_localization_nodes(arena, settings, tags, root):
+    """robot_localization's filter of each tag j (ukf_localization_node ukf_se in namespace epuck_j) added
+    to `root`: `settings` (ukf_tycho_absolute.yaml's keys) with base_link_frame base_link_j and one input
+    per camera, /NAME/epuck_j/odom (tycho_fusion.config.camera_inputs)."""
+    for j in tags:
+        params = camera_inputs(settings, camera_names(arena), '/%%s/epuck_%d/odom' % j)
+        params['base_link_frame'] = '%s_%d' % (settings.get('base_link_frame', 'base_link'), j)
+        node = ElementTree.SubElement(root, 'node', pkg='robot_localization', type='ukf_localization_node',
+                                      name='ukf_se', ns='epuck_%d' % j, clear_params='true', output='screen')
+        ElementTree.SubElement(node, 'rosparam').text = yaml.safe_dump(params, default_flow_style=None)
+
+
 def pipelines_xml_of(params, launch_dir):
-    """(the cameras started, launch XML) of the cameras node's parameters {arena, pipeline, args, only};
-    the per-camera launch file and mono_camera.launch are found in `launch_dir` unless given as paths."""
+    """(the cameras started, launch XML) of the cameras node's parameters {arena, pipeline, args, only,
+    robot_localization: {config, first_tag, last_tag}}; the per-camera launch file and
+    mono_camera.launch are found in `launch_dir` unless given as paths."""
     arena = load_arena(params.get('arena') or None)
     pipeline = os.path.join(launch_dir, params.get('pipeline') or 'camera_pipeline.launch')
     only = [str(name).strip() for name in params.get('only') or [] if str(name).strip()]
-    return selected_cameras(arena, only), camera_pipelines_xml(arena, pipeline, params.get('args') or {}, only,
-                                                               os.path.join(launch_dir, 'mono_camera.launch'))
+    root = ElementTree.Element('launch')
+    camera_pipelines_xml(arena, pipeline, params.get('args') or {}, only, os.path.join(launch_dir, 'mono_camera.launch'),
+                         root)
+    fusion = params.get('robot_localization')
+    if fusion:
+        try:
+            with open(fusion['config']) as stream:
+                settings = yaml.safe_load(stream)
+            tags = range(int(fusion['first_tag']), int(fusion['last_tag']) + 1)
+            robot_localization_nodes(arena, settings, tags, root)
+        except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, FusionConfigError) as error:
+            raise ArenaError('robot_localization configuration %s: %s' % (fusion, error))
+    return selected_cameras(arena, only), ElementTree.tostring(root, encoding='unicode')

@@ -168,7 +168,7 @@ def recorder_alone(ros, launch, tmp_path):
     states = state_recorder(ros)
     source = DataSource(ros)
     process = launch.start('tycho_launchers', 'recorder.launch', output_dir=str(tmp_path), video='false',
-                           compress='false', min_free_gb=0, summary_topics="['/tycho_test/data']")
+                           min_free_gb=0, summary_topics="['/tycho_test/data']")
     status = ros.Publisher('/argos3/status', String, queue_size=1000)
     try:
         wait_for_subscribers(status)

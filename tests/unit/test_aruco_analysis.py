@@ -109,7 +109,7 @@ def test_missing_topics_zero_frames_broken_bags_and_identical_reruns(tmp_path, c
     write_bag(str(bags / 'empty.bag'), {}, frames=0)
     (bags / 'damaged.bag').write_bytes(b'#ROSBAG V2.0\n garbage')
     (bags / 'left.bag.active').write_bytes(b'')
-    status, text = run([str(bags), '--output', str(output), '--tags', '8'])
+    status, text = run([str(bags), '--output', str(output), '--tags', '8', '--cameras', '0', '1', 'camera_2'])
     assert status == 0, text
     lines = text.splitlines()
     assert any(line.startswith('[2/4] empty.bag') for line in lines) and 'no camera has frames' in text
@@ -135,11 +135,18 @@ def test_missing_topics_zero_frames_broken_bags_and_identical_reruns(tmp_path, c
     first = (output / 'epuck_detection_rates.csv').read_bytes()
     pdf = (output / 'epuck_detection_rates.pdf').read_bytes()
     # Again, with the outputs in the bag directory itself: none of them is read as a bag.
-    status, again = run([str(bags), '--output', str(bags), '--tags', '8'])
-    status, again = run([str(bags), '--output', str(output), '--tags', '8'])
+    cameras = ['--cameras', '0', '1', 'camera_2']
+    status, again = run([str(bags), '--output', str(bags), '--tags', '8'] + cameras)
+    status, again = run([str(bags), '--output', str(output), '--tags', '8'] + cameras)
     assert status == 0 and (output / 'epuck_detection_rates.csv').read_bytes() == first
     assert (output / 'epuck_detection_rates.pdf').read_bytes() == pdf
     assert '[1/4] damaged.bag' in again and 'pdf' not in again.split('Figures')[0]
+    # By default, each bag's own cameras, whatever they are.
+    status, own = run([str(bags), '--output', str(tmp_path / 'own'), '--tags', '8'])
+    assert status == 0
+    assert [line for line in own.splitlines() if '] one.bag' in line][0].endswith(
+        'frames camera_0 12, camera_1 12; no /<camera>/view recorded for camera_0, camera_1 (no rate in view)')
+    assert 'frames camera_0 3, camera_1 3, camera_2 3' in own
 
 
 def test_bad_directories_one_clear_line(tmp_path, capsys):

@@ -5,7 +5,7 @@ import time
 
 
 from tycho_recorder.recording import (SUMMARY_TOPICS, VIDEO_TOPICS, bag_paths, disk_problem, finish_bag, matching,
-                                      record_command)
+                                      record_command, video_topics)
 
 
 def test_both_bags_share_one_timestamp():
@@ -27,7 +27,15 @@ def test_default_topics_are_the_originals_and_what_the_aruco_analysis_needs():
                                                 '/camera_1/epuck_33/odom', '/camera_1/tracker/positions_stamped',
                                                 '/camera_12/camera/camera_info', '/camera_2/view',
                                                 '/epuck_7/odometry/filtered', '/recorder/state']
-    assert matching(VIDEO_TOPICS, topics) == ['/camera_12/camera/camera_info', '/camera_2/camera/image_rect_color']
+    assert matching(video_topics(VIDEO_TOPICS, ['camera_2']), topics) == ['/camera_12/camera/camera_info',
+                                                                          '/camera_2/camera/image_rect_color']
+    # Cameras of any name (the arena description's); the video bag of the cameras it marks record_video.
+    named = ['/north_east/tracker/positions_stamped', '/centre/epuck_3/odom', '/centre/camera/image_rect_color',
+             '/north_east/camera/image_rect_color', '/a/b/view', '/centre/view']
+    assert matching(SUMMARY_TOPICS, named) == ['/centre/epuck_3/odom', '/centre/view',
+                                               '/north_east/tracker/positions_stamped']
+    assert matching(video_topics(VIDEO_TOPICS, ['centre', 'a.b']), named) == ['/centre/camera/image_rect_color']
+    assert video_topics(VIDEO_TOPICS, []) == ['/([^/]+)/camera/camera_info']
 
 
 def test_record_command():

@@ -10,6 +10,7 @@
 #   sim:        the simulated camera: position of its centre in the world (m), yaw of the image x axis
 #               (rad), tilt about its image x then y axis (rad; hand-mounted cameras are off vertical
 #               by a degree or two), and its lens (camera_info file)
+#   record_video: the recorder's video bag holds this camera's images (the original's: camera 2)
 area_size: [3.0, 3.0]
 cameras:
   - name: camera_0
@@ -27,6 +28,7 @@ cameras:
       tilt: [-0.0314, 0.0087]
       lens: package://tycho_sim/config/camera_1_calibration.yaml
   - name: camera_2
+    record_video: true
     vimba: {ip: 192.168.1.123, guid: 02-2151A-16355}
     sim:
       position: [0.02, -0.01, 3.20]

@@ -19,6 +19,8 @@
   <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <arg name="yaw_estimate" doc="transformer yaw: top_edge (the original) | square_fit"/>
   <arg name="camera_model" doc="true: the transformer projects through the camera's pose where the calibration has it; false: the original's similarity"/>
+  <arg name="compress" doc="true (recording): a compressor makes camera/image_rect_color/compressed for the summary bag"/>
+  <arg name="compress_rate" default="2" doc="compressed images per second"/>
   <arg name="id_confirmation" doc="true: the transformer publishes a tag once its ID is confirmed; false: every detection, as the original"/>
 
   <include file="$(find tycho_launchers)/launch/camera_source.launch" pass_all_args="true"/>
@@ -41,5 +43,8 @@
     <param name="use_camera_pose" value="$(arg camera_model)"/>
     <param unless="$(arg id_confirmation)" name="confirm_count" value="1"/>
     <param unless="$(arg id_confirmation)" name="size_tolerance" value="1000.0"/>
+  </node>
+  <node if="$(arg compress)" pkg="tycho_recorder" type="compressor" name="compressor" output="screen" clear_params="true">
+    <param name="rate" value="$(arg compress_rate)"/>
   </node>
 </launch>

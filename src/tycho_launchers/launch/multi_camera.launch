@@ -81,13 +81,16 @@
   </node>
 
   <!-- Markers of the robots and the cameras' views for RViz: it costs nothing until someone subscribes. -->
-  <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true"/>
+  <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true">
+    <param name="arena" value="$(arg arena)"/>
+  </node>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tycho_launchers)/config/rviz_cameras.rviz"/>
 
   <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
     <arg name="output_dir" value="$(arg record_dir)"/>
     <arg name="video" value="$(arg record_video)"/>
     <arg name="min_free_gb" value="$(arg min_free_gb)"/>
+    <arg name="arena" value="$(arg arena)"/>
   </include>
 
   <!-- Every camera of the arena description: its source and camera_pipeline.launch, in its namespace. -->
@@ -114,5 +117,6 @@
     <param name="args/video_fps" value="$(arg video_fps)"/>
     <param name="args/camera_info_dir" value="$(arg camera_info_dir)" type="str"/>
     <param name="args/video_dir" value="$(arg video_dir)" type="str"/>
+    <param name="args/compress" value="$(arg record)"/>
   </node>
 </launch>

@@ -31,6 +31,7 @@
 
   <node pkg="tycho_transformer" type="supervisor" name="supervisor" output="screen" required="true">
     <param name="timeout" value="$(arg timeout)"/>
+    <param name="arena" value="$(arg arena)"/>
   </node>
   <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
     <arg name="arena" value="$(arg arena)"/>

@@ -25,7 +25,7 @@ epuck_detection_rates.csv; then prints the ranking of the tags, best first.
 rate: frames in which the camera published the tag ÷ frames its tracker processed (the original's
 definition: a tag out of the camera's view counts as missed). rate in view: the same over only the
 frames in which the camera could see the tag (its pose, from any camera, inside the camera's view
-recorded on /camera_<i>/view)."""
+recorded on /<camera>/view)."""
 
 
 def parse_arguments(argv):
@@ -35,8 +35,8 @@ def parse_arguments(argv):
                         help='directory of the bags (default: ../rosbags, relative to the current directory, as '
                              'the original)')
     parser.add_argument('--output', metavar='DIR', help='where the figures and the CSV go (default: BAG_DIR)')
-    parser.add_argument('--cameras', nargs='+', default=['camera_0', 'camera_1', 'camera_2'], metavar='CAMERA',
-                        help='camera namespaces or indices (default: camera_0 camera_1 camera_2)')
+    parser.add_argument('--cameras', nargs='+', metavar='CAMERA',
+                        help='camera namespaces, or indices N for camera_N (default: every camera in each bag)')
     parser.add_argument('--tags', type=int, default=50, metavar='N', help='tag IDs 0 … N-1 (default 50: DICT_4X4_50)')
     parser.add_argument('--margin', type=float, default=TAG_HALF_DIAGONAL, metavar='M',
                         help='m a tag\'s centre must be inside a camera\'s view to count as in view (default %g)'
@@ -44,10 +44,16 @@ def parse_arguments(argv):
     parser.add_argument('--window', type=float, default=MATCH_WINDOW, metavar='S',
                         help='s between a frame and the pose that places the tag in it (default %g)' % MATCH_WINDOW)
     args = parser.parse_args(argv)
-    args.cameras = ['camera_%s' % c if c.isdigit() else c.strip('/') for c in args.cameras]
+    args.cameras = [('camera_%s' % c if c.isdigit() else c.strip('/')) for c in args.cameras or []]
     if args.tags < 1:
         parser.error('--tags must be at least 1')
     return args
+
+
+def camera_label(name):
+    """'Camera 2' for camera_2 (the original's legends), else the camera's name."""
+    index = name[len('camera_'):]
+    return 'Camera %s' % (index if name.startswith('camera_') and index.isdigit() else name)
 
 
 def frames_text(per_camera):
@@ -80,7 +86,7 @@ def analyse(args, out=sys.stdout):
                                                                      error), file=out)
             continue
         per_camera = {}
-        for camera in args.cameras:
+        for camera in args.cameras or list(contents.cameras):
             if camera in contents.cameras:
                 per_camera[camera] = camera_rates(contents.cameras, camera, tags, args.margin, args.window)
             else:
@@ -106,7 +112,7 @@ def analyse(args, out=sys.stdout):
             continue
         results.append((name, per_camera))
         figures += bag_figure(os.path.join(output, name), tags,
-                              [('Camera %s' % c.split('_')[-1], rate_of(r)) for c, r in per_camera.items()],
+                              [(camera_label(c), rate_of(r)) for c, r in per_camera.items()],
                               bag_means(per_camera)[0])
     if not results:
         print('aruco_analysis: none of the %d bags in %s has frames to analyse' % (len(bags), args.bag_dir),

@@ -1,8 +1,9 @@
 """The analysis bags: which files of a directory are bags, and what one holds per camera.
 
-A bag holds, per camera k, `/camera_k/tracker/positions_stamped` (the frames), `/camera_k/epuck_<j>/odom`
-(its detections) and, when recorded, `/camera_k/view` (its calibrated view outline). Topic names are
-parsed whole (any camera index, any tag ID), not by character offset as the original did."""
+A bag holds, per camera (namespace) C, `/C/tracker/positions_stamped` (the frames), `/C/epuck_<j>/odom`
+(its detections) and, when recorded, `/C/view` (its calibrated view outline). Topic names are parsed
+whole (any camera name, any tag ID), not by character offset as the original did; a namespace is a
+camera when its frames are in the bag."""
 import collections
 import os
 import re
@@ -11,9 +12,9 @@ import numpy as np
 
 from tycho_aruco.rates import CameraRecord
 
-FRAMES_TOPIC = re.compile(r'^/(camera_[0-9]+)/tracker/positions_stamped$')
-DETECTION_TOPIC = re.compile(r'^/(camera_[0-9]+)/epuck_([0-9]+)/odom$')
-VIEW_TOPIC = re.compile(r'^/(camera_[0-9]+)/view$')
+FRAMES_TOPIC = re.compile(r'^/([^/]+)/tracker/positions_stamped$')
+DETECTION_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
+VIEW_TOPIC = re.compile(r'^/([^/]+)/view$')
 
 BagContents = collections.namedtuple('BagContents', 'name duration cameras settled confirmed recorder_problem')
 BagContents.__doc__ = """name (file name), duration (s), cameras ({camera: CameraRecord} of every camera in the
@@ -50,6 +51,11 @@ def settle_time(first_frame_ids, first_frame, detections):
     return start
 
 
+def camera_order(name):
+    """Sort key of camera names: camera_2 before camera_10."""
+    return [int(part) if part.isdigit() else part for part in re.split(r'([0-9]+)', name)]
+
+
 class BagDirectoryError(ValueError):
     """A directory that cannot be analysed; the text says why and what to do."""
 
@@ -83,11 +89,13 @@ def read_bag(path):
         frames, detections, views, first_ids, states = {}, {}, {}, {}, []
         wanted = [topic for topic, entry in info.items() if entry.msg_type == RECORDER_STATE]
         for topic in info:
-            for pattern in (FRAMES_TOPIC, DETECTION_TOPIC, VIEW_TOPIC):
-                match = pattern.match(topic)
-                if match:
-                    wanted.append(topic)
-                    frames.setdefault(match.group(1), [])
+            match = FRAMES_TOPIC.match(topic)
+            if match:
+                frames[match.group(1)] = []
+        for topic in info:
+            match = FRAMES_TOPIC.match(topic) or DETECTION_TOPIC.match(topic) or VIEW_TOPIC.match(topic)
+            if match and match.group(1) in frames:
+                wanted.append(topic)
         for topic, msg, _ in bag.read_messages(topics=wanted):
             if info[topic].msg_type == RECORDER_STATE:
                 states.append((msg.header.stamp.to_nsec(), msg.state, msg.reason))
@@ -111,7 +119,7 @@ def read_bag(path):
                 views[match.group(1)] = np.array([(p.x, p.y) for p in msg.polygon.points])
     cameras, settled = {}, {}
     span = recorder_span([(t, state) for t, state, _ in sorted(states)])
-    for camera in sorted(frames, key=lambda c: int(c.split('_')[1])):
+    for camera in sorted(frames, key=camera_order):
         own = {}
         for (name, tag), rows in detections.items():
             if name == camera:

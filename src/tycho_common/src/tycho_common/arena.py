@@ -10,6 +10,7 @@ simulator, the recorder and the ArUco analysis.
         video: /data/run_0.mkv     # a video file or webcam (camera:=video), optional
         intrinsics: camera_0_calibration.yaml   # camera_calibration's file; default <name>_calibration.yaml
         sim: {position: [x, y, z], yaw: rad, tilt: [rad, rad], lens: package://tycho_sim/config/...}
+        record_video: true         # the recorder's video bag holds this camera's images (default false)
 
 Relative file names are relative to the description's directory; `package://<package>/<path>` is a
 file of a ROS package, as camera_info_manager reads them.
@@ -21,15 +22,16 @@ import re
 
 import yaml
 
+from tycho_common.params import Param
 from tycho_common.paths import package_dir
 
-ArenaCamera = collections.namedtuple('ArenaCamera', 'name index vimba video intrinsics sim')
+ArenaCamera = collections.namedtuple('ArenaCamera', 'name index vimba video intrinsics sim record_video')
 SimCamera = collections.namedtuple('SimCamera', 'position yaw tilt lens')
 Arena = collections.namedtuple('Arena', 'path area_size cameras')
 
 NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 MAX_CAMERAS = 64
-_CAMERA_KEYS = {'name', 'vimba', 'video', 'intrinsics', 'sim'}
+_CAMERA_KEYS = {'name', 'vimba', 'video', 'intrinsics', 'sim', 'record_video'}
 _SIM_KEYS = {'position', 'yaw', 'tilt', 'lens'}
 
 
@@ -92,7 +94,7 @@ def arena_from_document(document, path):
     for index, entry in enumerate(document['cameras']):
         where = 'camera %d' % index
         if not isinstance(entry, dict):
-            fail('%s: not a mapping of name, vimba, video, intrinsics, sim' % where)
+            fail('%s: not a mapping of %s' % (where, ', '.join(sorted(_CAMERA_KEYS))))
         name = entry.get('name')
         if not isinstance(name, str) or not NAME.match(name):
             fail('%s: name %r is not a ROS name (a letter, then letters, digits or _)' % (where, name))
@@ -109,11 +111,15 @@ def arena_from_document(document, path):
         video = entry.get('video', '')
         if not isinstance(video, (str, int)):
             fail('%s: video must be a file, a device or a webcam number' % where)
+        record_video = entry.get('record_video', False)
+        if not isinstance(record_video, bool):
+            fail('%s: record_video must be true or false' % where)
         intrinsics = entry.get('intrinsics', '%s_calibration.yaml' % name)
         if not isinstance(intrinsics, str) or not intrinsics:
             fail('%s: intrinsics must be a file name' % where)
         cameras.append(ArenaCamera(name, index, dict(vimba), str(video), resolve_file(intrinsics, base),
-                                   _sim_camera(entry.get('sim'), base, lambda text: fail('%s: sim: %s' % (where, text)))))
+                                   _sim_camera(entry.get('sim'), base, lambda text: fail('%s: sim: %s' % (where, text))),
+                                   record_video))
     return Arena(path, (float(area[0]), float(area[1])), tuple(cameras))
 
 
@@ -154,3 +160,16 @@ def camera_named(arena, name):
             return camera
     raise ArenaError('arena description %s has no camera %r (it has %s)' % (arena.path, name,
                                                                         ', '.join(camera_names(arena))))
+
+
+#: The parameters of a node that works on every camera of the arena (or on those it is given).
+ARENA_PARAMS = (
+    Param('arena', '', str, 'arena description YAML whose cameras are meant; empty: tycho_launchers/config/arena.yaml'),
+    Param('cameras', [], list, 'camera namespaces; empty: every camera of ~arena'),
+)
+
+
+def cameras_of_params(params):
+    """The camera names that ARENA_PARAMS values select: ~cameras if given, else the description's."""
+    given = [str(name).strip('/') for name in params['cameras'] if str(name).strip('/')]
+    return given or camera_names(load_arena(params['arena'] or None))

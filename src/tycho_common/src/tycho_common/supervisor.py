@@ -44,16 +44,20 @@ def run_supervisor(label):
     import rospy
     from std_msgs.msg import Bool
 
+    from tycho_common.arena import ARENA_PARAMS, ArenaError, cameras_of_params
     from tycho_common.params import Param, non_negative, print_help_if_asked, read_node_params
 
     params_spec = (
-        Param('cameras', ['camera_0', 'camera_1', 'camera_2'], list, 'camera namespaces to wait for'),
         Param('timeout', 600.0, float, 'give up after this many seconds (0: never)', non_negative),
-    )
+    ) + ARENA_PARAMS
     print_help_if_asked(sys.argv, SUPERVISOR_DOC % label, params_spec)
     rospy.init_node('supervisor')
     params = read_node_params(params_spec, rospy.get_param, rospy.logfatal)
-    cameras = [str(c).strip('/') for c in params['cameras']]
+    try:
+        cameras = cameras_of_params(params)
+    except ArenaError as error:
+        rospy.logfatal('%s: %s', label, error)
+        raise SystemExit(1)
     watch = CalibrationWatch(cameras)
     for camera in cameras:
         rospy.Subscriber('/%s/alive' % camera, Bool,

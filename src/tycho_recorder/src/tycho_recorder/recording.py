@@ -18,10 +18,24 @@ import time
 
 from tycho_common.checks import Problem
 
-SUMMARY_TOPICS = ['/camera_([0-9]+)/camera/image_rect_color/compressed', '/camera_([0-9]+)/camera/camera_info',
-                  '/epuck_(.*)/odometry/filtered', '/camera_([0-9]+)/tracker/positions_stamped',
-                  '/camera_([0-9]+)/epuck_([0-9]+)/odom', '/camera_([0-9]+)/view', '/recorder/state']
-VIDEO_TOPICS = ['/camera_2/camera/image_rect_color', '/camera_([0-9]+)/camera/camera_info']
+# The original's topics, for cameras of any name ([^/]+: one namespace).
+SUMMARY_TOPICS = ['/([^/]+)/camera/image_rect_color/compressed', '/([^/]+)/camera/camera_info',
+                  '/epuck_(.*)/odometry/filtered', '/([^/]+)/tracker/positions_stamped',
+                  '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', '/recorder/state']
+#: {video}: each camera of the arena description with record_video (the original's camera 2).
+VIDEO_TOPICS = ['/{video}/camera/image_rect_color', '/([^/]+)/camera/camera_info']
+
+
+def video_topics(patterns, cameras):
+    """`patterns` with each one holding {video} repeated for every camera name of `cameras` (none: left
+    out)."""
+    out = []
+    for pattern in patterns:
+        if '{video}' in pattern:
+            out += [pattern.replace('{video}', re.escape(name)) for name in cameras]
+        else:
+            out.append(pattern)
+    return out
 _PR_SET_PDEATHSIG = 1
 
 

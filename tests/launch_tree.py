@@ -1,6 +1,7 @@
 """The launch tree as roslaunch reads it (no ROS master), with the camera pipelines that the cameras
 node generates from the arena description expanded into it."""
 import os
+import tempfile
 
 import roslaunch.config
 import rospkg
@@ -26,5 +27,6 @@ def load_tree(launch_file, argv=()):
             table[name] = param.value
     if not params:
         return config
-    _, xml = pipelines_xml_of(params, os.path.join(LAUNCHERS, 'launch'))
+    _, xml = pipelines_xml_of(params, os.path.join(LAUNCHERS, 'launch'),
+                              os.path.join(tempfile.gettempdir(), 'tycho-launch-tree.rviz'))
     return roslaunch.config.load_config_default(files, None, roslaunch_strs=[xml], verbose=False)

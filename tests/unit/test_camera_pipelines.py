@@ -1,10 +1,17 @@
-"""The per-camera launch tree that the cameras node builds from an arena description."""
+"""The per-camera launch tree that the cameras node builds from an arena description, and RViz's
+configuration for its cameras."""
+import os
 import xml.etree.ElementTree as ElementTree
 
 import pytest
+import rospkg
+import yaml
 
 from tycho_common.arena import ArenaError, arena_from_document
-from tycho_launchers.pipelines import camera_pipelines_xml
+from tycho_launchers.pipelines import camera_pipelines_xml, pipelines_xml_of
+from tycho_launchers.rviz import rviz_config
+
+LAUNCHERS = rospkg.RosPack().get_path('tycho_launchers')
 
 FIVE = arena_from_document({'cameras': [
     {'name': 'centre', 'vimba': {'ip': '10.0.0.1', 'guid': 'G-1', 'exposure': 20000}, 'video': '/v/centre.mkv'},
@@ -68,3 +75,31 @@ def test_only_the_cameras_asked_for_and_unknown_names_refused():
 def test_values_are_escaped():
     cameras = tree({'camera': 'sim', 'calibration_dir': '/a "b" <&>'})
     assert cameras['centre']['/l/pipeline.launch']['calibration_dir'] == '/a "b" <&>'
+
+
+def test_rviz_shows_every_camera_of_the_description():
+    with open(os.path.join(LAUNCHERS, 'config', 'rviz_cameras.rviz')) as stream:
+        shipped = stream.read()
+    names = [c.name for c in FIVE.cameras]
+    config = yaml.safe_load(rviz_config(shipped, names))
+    displays = config['Visualization Manager']['Displays']
+    images = [d for d in displays if d['Class'] == 'rviz/Image']
+    assert [d['Image Topic'] for d in images] == ['/%s/camera/image_rect_color' % n for n in names]
+    assert [d['Name'] for d in images] == names and all(d['Transport Hint'] == 'raw' for d in images)
+    original = yaml.safe_load(shipped)['Visualization Manager']
+    # Everything else as shipped: the grid first, then the images, the robots' frames and the markers.
+    assert [d['Class'] for d in displays] == ['rviz/Grid'] + ['rviz/Image'] * 5 + ['rviz/TF', 'rviz/MarkerArray']
+    assert config['Visualization Manager']['Views'] == original['Views']
+    assert config['Visualization Manager']['Global Options']['Fixed Frame'] == 'odom'
+    with pytest.raises(ValueError, match='no rviz/Image display'):
+        rviz_config('Visualization Manager: {Displays: []}', names, 'x.rviz')
+
+
+def test_rviz_is_started_with_the_generated_configuration(tmp_path):
+    path = str(tmp_path / 'tycho' / 'rviz.rviz')
+    _, xml = pipelines_xml_of({'args': {'camera': 'sim'}, 'rviz': True}, os.path.join(LAUNCHERS, 'launch'), path)
+    (node,) = [n for n in ElementTree.fromstring(xml) if n.tag == 'node']
+    assert (node.get('pkg'), node.get('args')) == ('rviz', '-d ' + path)
+    shown = [d['Image Topic'] for d in yaml.safe_load(open(path).read())['Visualization Manager']['Displays']
+             if d['Class'] == 'rviz/Image']
+    assert shown == ['/camera_%d/camera/image_rect_color' % i for i in range(3)]

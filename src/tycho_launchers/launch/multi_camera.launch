@@ -33,7 +33,7 @@
        doc="the built-in fusion's robot_localization-style parameters: ukf_tycho_absolute.yaml (all cameras absolute) or ukf_tycho.yaml (the original's differential cameras 0 and 1)"/>
   <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
   <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
-  <arg name="rviz" default="false" doc="true: RViz with config/rviz_cameras.rviz (the cameras, the robots' frames and markers)"/>
+  <arg name="rviz" default="false" doc="true: RViz with config/rviz_cameras.rviz, its image display repeated for each camera of the arena (the cameras, the robots' frames and markers)"/>
   <arg name="record" default="false" doc="true: the experiment recorder (recorder.launch), started and stopped by ARGoS"/>
   <arg name="record_dir" default="$(env HOME)/rosbags" doc="record: directory of the bags"/>
   <arg name="record_video" default="true" doc="record: false leaves out the video bag (raw images of camera 2)"/>
@@ -84,7 +84,6 @@
   <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true">
     <param name="arena" value="$(arg arena)"/>
   </node>
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tycho_launchers)/config/rviz_cameras.rviz"/>
 
   <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
     <arg name="output_dir" value="$(arg record_dir)"/>
@@ -118,5 +117,6 @@
     <param name="args/camera_info_dir" value="$(arg camera_info_dir)" type="str"/>
     <param name="args/video_dir" value="$(arg video_dir)" type="str"/>
     <param name="args/compress" value="$(arg record)"/>
+    <param name="rviz" value="$(arg rviz)"/>
   </node>
 </launch>

@@ -10,7 +10,9 @@ import xml.etree.ElementTree as ElementTree
 import yaml
 
 from tycho_common.arena import ArenaError, camera_names, load_arena
+from tycho_common.files import write_atomically
 from tycho_fusion.config import FusionConfigError, camera_inputs
+from tycho_launchers.rviz import rviz_config
 
 #: Arguments the per-camera launch files take from the description, not from the shared ones.
 PER_CAMERA_ARGS = ('index', 'name', 'video', 'intrinsics')
@@ -85,10 +87,11 @@ def robot_localization_nodes(arena, settings, tags, root):
         ElementTree.SubElement(node, 'rosparam').text = yaml.safe_dump(params, default_flow_style=None)
 
 
-def pipelines_xml_of(params, launch_dir):
+def pipelines_xml_of(params, launch_dir, rviz_file=None):
     """(the cameras started, launch XML) of the cameras node's parameters {arena, pipeline, args, only,
-    robot_localization: {config, first_tag, last_tag}}; the per-camera launch file and
-    mono_camera.launch are found in `launch_dir` unless given as paths."""
+    robot_localization: {config, first_tag, last_tag}, rviz, rviz_config}; the per-camera launch file
+    and mono_camera.launch are found in `launch_dir` unless given as paths. With rviz, RViz's
+    configuration for every camera of the description is written to `rviz_file`."""
     arena = load_arena(params.get('arena') or None)
     pipeline = os.path.join(launch_dir, params.get('pipeline') or 'camera_pipeline.launch')
     only = [str(name).strip() for name in params.get('only') or [] if str(name).strip()]
@@ -104,4 +107,13 @@ def pipelines_xml_of(params, launch_dir):
             robot_localization_nodes(arena, settings, tags, root)
         except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, FusionConfigError) as error:
             raise ArenaError('robot_localization configuration %s: %s' % (fusion, error))
+    if params.get('rviz'):
+        source = params.get('rviz_config') or os.path.join(os.path.dirname(launch_dir), 'config', 'rviz_cameras.rviz')
+        try:
+            with open(source) as stream:
+                text = rviz_config(stream.read(), camera_names(arena), source)
+        except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+            raise ArenaError('RViz configuration %s: %s' % (source, error))
+        write_atomically(rviz_file, text)
+        ElementTree.SubElement(root, 'node', pkg='rviz', type='rviz', name='rviz', args='-d ' + rviz_file)
     return selected_cameras(arena, only), ElementTree.tostring(root, encoding='unicode')

@@ -9,7 +9,6 @@ import rospkg
 from tycho_launchers.pipelines import pipelines_xml_of
 
 LAUNCHERS = rospkg.RosPack().get_path('tycho_launchers')
-CAMERAS_NODE = '/cameras/'
 
 
 def load_tree(launch_file, argv=()):
@@ -17,10 +16,11 @@ def load_tree(launch_file, argv=()):
     and of every camera pipeline its cameras node would start."""
     files = [(os.path.join(LAUNCHERS, 'launch', launch_file), list(argv))]
     config = roslaunch.config.load_config_default(files, None, verbose=False)
+    nodes = [n.namespace + n.name + '/' for n in config.nodes if (n.package, n.type) == ('tycho_launchers', 'cameras')]
     params = {}
     for key, param in config.params.items():
-        if key.startswith(CAMERAS_NODE):
-            *path, name = key[len(CAMERAS_NODE):].split('/')
+        if nodes and key.startswith(nodes[0]):
+            *path, name = key[len(nodes[0]):].split('/')
             table = params
             for part in path:
                 table = table.setdefault(part, {})

@@ -152,3 +152,32 @@ def test_the_trackers_search():
     assert load('multi_camera.launch', camera='sim', fusion='none').params['/camera_1/tracker/search'].value == 'regions'
     full = load('multi_camera.launch', camera='sim', fusion='none', search='full')
     assert all(full.params['/camera_%d/tracker/search' % i].value == 'full' for i in range(3))
+
+
+def test_any_arena_description_and_a_host_of_its_own():
+    five = os.path.join(LAUNCHERS, 'config', 'arena_5.yaml')
+    names = ['centre', 'north_east', 'north_west', 'south_west', 'south_east']
+    config = load('multi_camera.launch', camera='sim', arena=five, first_tag=0, last_tag=1)
+    for name in names:
+        assert config.params['/%s/transformer/calibration_file' % name].value.endswith('/%s_transformer.yaml' % name)
+    params = robot_localization_params(config, 1)
+    assert [params['odom%d' % k] for k in range(5)] == ['/%s/epuck_1/odom' % n for n in names]
+    assert 'odom5' not in params
+    # Every key of the configuration, for each of the five cameras.
+    expected = ukf_keys('ukf_tycho_absolute.yaml')
+    for k in range(5):
+        for key in [key for key in expected if key.startswith('odom0_')]:
+            assert params['odom%d_%s' % (k, key[len('odom0_'):])] == expected[key]
+    assert set(params) == set(expected) | {'odom%d%s' % (k, suffix) for k in (3, 4)
+                                                                for suffix in ('', '_config', '_differential',
+                                                                               '_pose_rejection_threshold',
+                                                                               '_queue_size')}
+    assert config.params['/sim_arena/arena'].value == five
+    builtin = load('multi_camera.launch', camera='sim', arena=five, fusion='builtin')
+    assert builtin.params['/fusion/arena'].value == five
+    # A second host runs only the pipelines it is given, with no simulator, fusion or markers of its own.
+    host = load('multi_camera.launch', camera='sim', arena=five, cameras='north_east,south_west', only_cameras='true')
+    assert {n.namespace.strip('/') for n in host.nodes if n.name == 'tracker'} == {'north_east', 'south_west'}
+    assert {(n.package, n.type) for n in host.nodes if n.namespace == '/'} == {('tycho_launchers', 'cameras')}
+    assert [n.name for n in host.nodes if n.type == 'cameras'] == ['cameras_north_east_south_west']
+    assert not [n for n in host.nodes if n.type == 'ukf_localization_node']

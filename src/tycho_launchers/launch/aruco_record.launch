@@ -20,7 +20,7 @@
     <param name="bag_prefix" value="$(arg prefix)"/>
     <param name="min_free_gb" value="$(arg min_free_gb)"/>
     <param name="start_timeout" value="$(arg start_timeout)"/>
-    <rosparam param="summary_topics">['/camera_([0-9]+)/tracker/positions_stamped', '/camera_([0-9]+)/epuck_([0-9]+)/odom', '/camera_([0-9]+)/view', '/aruco_recorder/state']</rosparam>
+    <rosparam param="summary_topics">['/([^/]+)/tracker/positions_stamped', '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', '/aruco_recorder/state']</rosparam>
     <rosparam param="video_topics">[]</rosparam>
   </node>
 </launch>

@@ -4,7 +4,8 @@
        Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
        of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
   <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
-  <arg name="cameras" default="" doc="comma-separated names of the arena description's cameras to start (e.g. camera_0); empty: all"/>
+  <arg name="cameras" default="" doc="comma-separated names of the arena description's cameras whose pipelines run here (e.g. camera_0); empty: all"/>
+  <arg name="only_cameras" default="false" doc="true: only the pipelines of `cameras`, for a host of its own against the main host's master (no simulator, fusion, markers, recorder or RViz here; docs/hosts.md)"/>
   <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena; video: video files or webcams (videos)"/>
   <arg name="crop" default="false" doc="true: track only each camera's region of interest (cropper_calibration.launch makes them)"/>
   <arg name="crop_dir"
@@ -52,54 +53,58 @@
   <arg name="wrong_id_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen as another ID"/>
   <arg name="far_jump_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen again elsewhere"/>
 
-  <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
-    <arg name="scenario" value="$(arg scenario)"/>
-    <arg name="robot_count" value="$(arg robot_count)"/>
-    <arg name="seed" value="$(arg seed)"/>
-    <arg name="realism" value="$(arg realism)"/>
-    <arg name="camera_output" value="$(arg camera_output)"/>
-    <arg name="arena_origin" value="$(arg arena_origin)"/>
-    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
-    <arg name="use_sim_time" value="$(arg use_sim_time)"/>
-    <arg name="camera_outages" value="$(arg camera_outages)"/>
-    <arg name="camera_info_dir" value="$(arg sim_camera_info_dir)"/>
-    <arg name="arena" value="$(arg arena)"/>
-    <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
-    <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
-  </include>
-
   <!-- A video is played on the wall clock (image_publisher stamps each frame as it sends it). -->
   <param if="$(eval camera == 'video')" name="/use_sim_time" value="false"/>
 
-  <!-- robot_localization's filters, one per tag, each with one input per camera of the arena description,
-       are started by the cameras node below. -->
-  <node if="$(eval fusion == 'builtin')" pkg="tycho_fusion" type="fusion" name="fusion" output="screen"
-        clear_params="true">
-    <rosparam command="load" file="$(arg builtin_config)"/>
-    <param name="arena" value="$(arg arena)"/>
-    <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
-  </node>
+  <!-- The main host's part: everything but the camera pipelines. -->
+  <group unless="$(arg only_cameras)">
+    <include if="$(eval camera == 'sim')" file="$(find tycho_launchers)/launch/sim_arena.launch">
+      <arg name="scenario" value="$(arg scenario)"/>
+      <arg name="robot_count" value="$(arg robot_count)"/>
+      <arg name="seed" value="$(arg seed)"/>
+      <arg name="realism" value="$(arg realism)"/>
+      <arg name="camera_output" value="$(arg camera_output)"/>
+      <arg name="arena_origin" value="$(arg arena_origin)"/>
+      <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+      <arg name="use_sim_time" value="$(arg use_sim_time)"/>
+      <arg name="camera_outages" value="$(arg camera_outages)"/>
+      <arg name="camera_info_dir" value="$(arg sim_camera_info_dir)"/>
+      <arg name="arena" value="$(arg arena)"/>
+      <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
+      <arg name="far_jump_rate" value="$(arg far_jump_rate)"/>
+    </include>
 
-  <!-- Markers of the robots and the cameras' views for RViz: it costs nothing until someone subscribes. -->
-  <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true">
-    <param name="arena" value="$(arg arena)"/>
-  </node>
+    <!-- robot_localization's filters, one per tag, each with one input per camera of the arena description,
+         are started by the cameras node below. -->
+    <node if="$(eval fusion == 'builtin')" pkg="tycho_fusion" type="fusion" name="fusion" output="screen"
+          clear_params="true">
+      <rosparam command="load" file="$(arg builtin_config)"/>
+      <param name="arena" value="$(arg arena)"/>
+      <rosparam param="tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
+    </node>
 
-  <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
-    <arg name="output_dir" value="$(arg record_dir)"/>
-    <arg name="video" value="$(arg record_video)"/>
-    <arg name="min_free_gb" value="$(arg min_free_gb)"/>
-    <arg name="arena" value="$(arg arena)"/>
-  </include>
+    <!-- Markers of the robots and the cameras' views for RViz: it costs nothing until someone subscribes. -->
+    <node pkg="tycho_monitor" type="markers" name="markers" output="screen" clear_params="true">
+      <param name="arena" value="$(arg arena)"/>
+    </node>
+
+    <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
+      <arg name="output_dir" value="$(arg record_dir)"/>
+      <arg name="video" value="$(arg record_video)"/>
+      <arg name="min_free_gb" value="$(arg min_free_gb)"/>
+      <arg name="arena" value="$(arg arena)"/>
+    </include>
+  </group>
 
   <!-- Every camera of the arena description: its source and camera_pipeline.launch, in its namespace. -->
-  <node pkg="tycho_launchers" type="cameras" name="cameras" output="screen" required="true" clear_params="true">
+  <node pkg="tycho_launchers" type="cameras" name="$(eval 'cameras_' + cameras.replace(',', '_') if only_cameras else 'cameras')"
+        output="screen" required="true" clear_params="true">
     <param name="arena" value="$(arg arena)"/>
     <param name="pipeline" value="camera_pipeline.launch"/>
     <rosparam param="only" subst_value="true">$(eval cameras.split(','))</rosparam>
-    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/config" value="$(arg ukf_config)"/>
-    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/first_tag" value="$(arg first_tag)"/>
-    <param if="$(eval fusion == 'robot_localization')" name="robot_localization/last_tag" value="$(arg last_tag)"/>
+    <param if="$(eval fusion == 'robot_localization' and not only_cameras)" name="robot_localization/config" value="$(arg ukf_config)"/>
+    <param if="$(eval fusion == 'robot_localization' and not only_cameras)" name="robot_localization/first_tag" value="$(arg first_tag)"/>
+    <param if="$(eval fusion == 'robot_localization' and not only_cameras)" name="robot_localization/last_tag" value="$(arg last_tag)"/>
     <param name="args/camera" value="$(arg camera)"/>
     <param name="args/camera_output" value="$(arg camera_output)"/>
     <param name="args/crop" value="$(arg crop)"/>
@@ -117,6 +122,6 @@
     <param name="args/camera_info_dir" value="$(arg camera_info_dir)" type="str"/>
     <param name="args/video_dir" value="$(arg video_dir)" type="str"/>
     <param name="args/compress" value="$(arg record)"/>
-    <param name="rviz" value="$(arg rviz)"/>
+    <param name="rviz" value="$(eval rviz and not only_cameras)"/>
   </node>
 </launch>

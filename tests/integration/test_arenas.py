@@ -1,0 +1,126 @@
+"""Arenas other than the shipped three cameras, from their arena descriptions alone: five cameras (one
+lost for 30 s) and one camera (a table arena, with the ArUco analysis of a recorded bag), each
+calibrated by transformer_calibration.launch, tracked by multi_camera.launch with the built-in fusion
+on simulated time."""
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+import rospkg
+
+from conftest import ORIGIN_ARG
+from ros_helpers import clear_parameters
+from tycho_common.arena import camera_names, load_arena
+from tycho_common.probe import SimClock, TopicRecorder
+from tycho_common.processes import Launches
+from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
+
+pytestmark = pytest.mark.integration
+CONFIG = os.path.join(rospkg.RosPack().get_path('tycho_launchers'), 'config')
+FIVE, ONE = os.path.join(CONFIG, 'arena_5.yaml'), os.path.join(CONFIG, 'arena_1.yaml')
+# The shipped arena's bound on the realistic chain (test_fusion.py); five cameras must do no worse.
+THREE_CAMERA_RMSE = 0.7e-3
+
+
+def calibrate(roscore, ros, ros_home, tmp_path_factory, arena, **args):
+    """transformer_calibration.launch on the simulated `arena`: the directory of its calibrations."""
+    directory = str(tmp_path_factory.mktemp('calibration_' + os.path.basename(arena).split('.')[0]))
+    launches = Launches(roscore, ros_home)
+    process = launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim', arena=arena,
+                             calibration_dir=directory, arena_origin=ORIGIN_ARG, **args)
+    try:
+        status = process.wait(900)
+    except subprocess.TimeoutExpired:
+        pytest.fail('transformer_calibration.launch did not end by itself; see %s' % process.log_path)
+    finally:
+        launches.stop_all()
+        clear_parameters(ros)
+    names = camera_names(load_arena(arena))
+    missing = [n for n in names if not os.path.exists(os.path.join(directory, n + '_transformer.yaml'))]
+    assert status == 0 and not missing, 'no calibration of %s; see %s' % (missing, process.log_path)
+    return directory
+
+
+def track(ros, launch, arena, calibration, robots, until, real_time_factor, **args):
+    """multi_camera.launch with `arena` until simulated second `until`: {topic: [messages]}, truths."""
+    from nav_msgs.msg import Odometry
+    from tycho_msgs.msg import TagPoses
+    names = camera_names(load_arena(arena))
+    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(robots)}
+    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
+    topics.update({'/%s/tag_poses' % name: TagPoses for name in names})
+    recorder = TopicRecorder(ros, topics)
+    clock = SimClock(ros)
+    launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', arena=arena,
+                 robot_count=robots, calibration_dir=calibration, arena_origin=ORIGIN_ARG, use_sim_time='true',
+                 real_time_factor=real_time_factor, **args)
+    recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(robots)), 180,
+                        'fused output for every robot')
+    try:
+        clock.wait_until(until, timeout=(until - clock.now()) / real_time_factor * 4 + 60)
+    finally:
+        clock.stop()
+    recorded = recorder.stop()
+    for name in names:
+        assert recorded['/%s/tag_poses' % name], 'nothing from camera %s' % name
+    assert all(not recorded['/epuck_%d/odometry/filtered' % j] for j in range(robots, 50)), 'a tag in no robot'
+    return recorded, {j: TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j]) for j in range(robots)}
+
+
+@pytest.fixture(scope='module')
+def five_calibrated(roscore, ros, ros_home, tmp_path_factory):
+    return calibrate(roscore, ros, ros_home, tmp_path_factory, FIVE, real_time_factor=0.5)
+
+
+def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated):
+    robots = 20
+    # The centre camera, which sees the whole area, off from 20 s to 50 s: the side cameras alone.
+    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 56.0, 0.3, seed=5,
+                             camera_outages='[[0,20,50]]')
+    everything, outage = [], []
+    for j in range(robots):
+        errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
+        assert len(errors) > 15 * 15, j
+        everything += [e[1] for e in errors if not 20.0 <= e[0] <= 51.0]
+        outage += [e for e in errors if 20.5 <= e[0] <= 50.0]
+        stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
+                 if 20.5 <= m.header.stamp.to_sec() <= 50.0 and m.pose.covariance[0] > 1e-4]
+        assert not stale, 'tag %d held (stale) while the centre camera was out: a side camera sees it' % j
+    worst = max(outage, key=lambda e: e[1])
+    print('five cameras: fused position RMSE %.2f mm with every camera, p95 %.2f mm; centre camera out for 30 s: '
+          'RMSE %.2f mm, max %.2f mm at %.1f s' % (rmse(everything) * 1e3, np.percentile(everything, 95) * 1e3,
+                                                   rmse([e[1] for e in outage]) * 1e3, worst[1] * 1e3, worst[0]))
+    assert rmse(everything) <= THREE_CAMERA_RMSE
+    assert worst[1] <= 10e-3
+
+
+@pytest.fixture(scope='module')
+def one_calibrated(roscore, ros, ros_home, tmp_path_factory):
+    return calibrate(roscore, ros, ros_home, tmp_path_factory, ONE, robot_count=6)
+
+
+def test_one_camera_tracks_and_its_bags_are_analysed(ros, launch, one_calibrated, tmp_path):
+    robots = 6
+    recorded, tracks = track(ros, launch, ONE, one_calibrated, robots, 25.0, 0.5, record='false')
+    positions, yaws = [], []
+    for j in range(robots):
+        errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
+        assert len(errors) > 10 * 15, j
+        positions += [e[1] for e in errors]
+        yaws += [e[2] for e in errors]
+    print('one camera: fused position RMSE %.2f mm, max %.2f mm, yaw RMSE %.2f deg'
+          % (rmse(positions) * 1e3, max(positions) * 1e3, math.degrees(rmse(yaws))))
+    assert rmse(positions) <= THREE_CAMERA_RMSE and max(positions) <= 5e-3
+    # The ArUco analysis of a bag of this arena: its one camera, found in the bag.
+    bags = tmp_path / 'bags'
+    recording = launch.start('tycho_launchers', 'aruco_record.launch', duration=4, output_dir=str(bags), prefix='table')
+    assert recording.wait(120) == 0, recording.log_path
+    out = subprocess.run(['rosrun', 'tycho_aruco', 'aruco_analysis.py', str(bags), '--tags', '8'],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True, timeout=300)
+    assert out.returncode == 0, out.stdout
+    line = [text for text in out.stdout.splitlines() if text.startswith('[1/1] table')][0]
+    frames = int(line.split('frames table ')[1].split(';')[0].split(',')[0])
+    assert frames >= 30, line
+    assert 'Tags by detection rate' in out.stdout

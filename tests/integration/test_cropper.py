@@ -118,9 +118,11 @@ def test_trackers_see_only_their_region_and_a_broken_file_stops_only_its_camera(
     assert any('camera_2_cropper.yaml' in line and 'moved to its edge' in line for line in lines)
     assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
 
-    # The fusion still has every robot that camera 2 sees (whose crop file takes in its whole image).
+    # The fusion still has every robot that camera 2 sees (whose crop file takes in its whole image),
+    # over the last 2 s: long enough for its tracker to find a tag that came into view (16 frames).
     last = max(truths)
-    seen_by_2 = tags_in_view(cameras[2], truths[last], ARENA_ORIGIN)
+    recent = [stamp for stamp in truths if (last - stamp).to_sec() <= 2.0]
+    seen_by_2 = set.intersection(*[tags_in_view(cameras[2], truths[stamp], ARENA_ORIGIN) for stamp in recent])
     fused = {j for j in range(ROBOTS) if any(abs(m.header.stamp.to_sec() - last.to_sec()) < 0.5
                                              for m in recorded['/epuck_%d/odometry/filtered' % j])}
     print('robots camera 2 sees: %s; fused: %s' % (sorted(seen_by_2), sorted(fused)))

@@ -92,6 +92,19 @@ def test_a_tag_misread_as_another_id_where_it_stands_is_not_published():
     assert [camera.frame({17: (0.501, 0.5)}) for _ in range(4)] == [[]] * 4
 
 
+def test_a_neighbour_misread_as_a_tag_last_seen_a_while_ago_does_not_continue_it():
+    camera = Camera()
+    camera.frame({2: (0.5, 0.5), 17: (0.62, 0.5)})
+    assert camera.frame({2: (0.5, 0.5), 17: (0.62, 0.5)}) == [2, 17]
+    for _ in range(10):                                     # robot 17 out of view (or missed) for 0.7 s
+        assert camera.frame({2: (0.5, 0.5)}) == [2]
+    # Robot 2's tag decoded as 17: within what robot 17 could have covered since, but where robot 2 is.
+    assert camera.frame({17: (0.5, 0.5)}) == []
+    assert camera.frame({2: (0.5, 0.5)}) == [2]
+    # Robot 17 itself back next to robot 2, a tag's width away: it continues.
+    assert camera.frame({2: (0.5, 0.5), 17: (0.58, 0.5)}) == [2, 17]
+
+
 def test_markers_of_the_wrong_size_or_inside_another_are_not_tags():
     def square(cx, cy, side):
         h = side / 2

@@ -8,7 +8,9 @@ marker of another ID, and a tag's bits can be misread as another tag's ID. Every
   calibration gives their size in pixels), or that lies inside another marker, is not a tag
   (`marker_checks`);
 - an ID's pose goes out when it continues that camera's last published pose of the ID (within
-  `jump_distance` plus what a robot covers at `max_speed` since then);
+  `jump_distance` plus what a robot covers at `max_speed` since then) and does not lie where the
+  camera saw another tag within the last RECENT s (after a gap the reach has grown: a neighbour's tag
+  misread as this ID would continue it);
 - otherwise — a new ID, one not published for `lost_after`, or a pose farther than a robot can move —
   it is held back until confirmed: seen in `confirm_count` of the camera's last `confirm_frames` frames
   near the same place, and not where the camera last saw another tag (a misread of that tag). With the
@@ -64,6 +66,10 @@ def marker_checks(ids, corners_arena, marker_size, size_tolerance):
 
 
 Published = collections.namedtuple('Published', 'x y time')
+# s: another tag published this recently where a continuing pose lies makes it a misread of that tag.
+# A robot cannot be there itself: in 0.25 s the other moved 3 cm at most, and two tags' centres are
+# an e-puck's width (7 cm) apart.
+RECENT = 0.25
 
 
 class IdConfirmation(object):
@@ -92,9 +98,11 @@ class IdConfirmation(object):
             return False
         return math.hypot(pose.x - last.x, pose.y - last.y) <= self.jump_distance + self.max_speed * (time - last.time)
 
-    def _where_another_was(self, pose, time):
-        """Whether the camera saw another tag at this place recently: then this is that tag misread."""
-        return any(tag_id != pose.tag_id and 0 <= time - last.time <= self.lost_after
+    def _where_another_was(self, pose, time, within=None):
+        """Whether the camera saw another tag at this place in the last `within` s (default
+        lost_after): then this is that tag misread."""
+        within = self.lost_after if within is None else within
+        return any(tag_id != pose.tag_id and 0 <= time - last.time <= within
                    and math.hypot(pose.x - last.x, pose.y - last.y) < self.marker_size
                    for tag_id, last in self.published.items())
 
@@ -114,7 +122,8 @@ class IdConfirmation(object):
         self.frame += 1
         out = []
         for pose in poses:
-            if self.confirm_count <= 1 or self._continues(pose, time) or self._confirmed(pose, time):
+            continues = self._continues(pose, time) and not self._where_another_was(pose, time, RECENT)
+            if self.confirm_count <= 1 or continues or self._confirmed(pose, time):
                 out.append(pose)
                 self.published[pose.tag_id] = Published(pose.x, pose.y, time)
                 self.seen.pop(pose.tag_id, None)

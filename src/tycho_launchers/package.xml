@@ -12,6 +12,7 @@
   <exec_depend>tycho_common</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>roslaunch</exec_depend>
+  <exec_depend>roslib</exec_depend>
   <exec_depend>rospkg</exec_depend>
   <exec_depend>tycho_cropper</exec_depend>
   <exec_depend>tycho_fusion</exec_depend>

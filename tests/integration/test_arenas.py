@@ -76,17 +76,17 @@ def five_calibrated(roscore, ros, ros_home, tmp_path_factory):
 
 def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated):
     robots = 20
-    # The centre camera, which sees the whole area, off from 20 s to 50 s: the side cameras alone.
-    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 56.0, 0.3, seed=5,
-                             camera_outages='[[0,20,50]]')
+    # The centre camera, which sees the whole area, off from 15 s to 45 s: the side cameras alone.
+    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 49.0, 0.3, seed=5,
+                             camera_outages='[[0,15,45]]')
     everything, outage = [], []
     for j in range(robots):
         errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
         assert len(errors) > 15 * 15, j
-        everything += [e[1] for e in errors if not 20.0 <= e[0] <= 51.0]
-        outage += [e for e in errors if 20.5 <= e[0] <= 50.0]
+        everything += [e[1] for e in errors if not 15.0 <= e[0] <= 46.0]
+        outage += [e for e in errors if 15.5 <= e[0] <= 45.0]
         stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
-                 if 20.5 <= m.header.stamp.to_sec() <= 50.0 and m.pose.covariance[0] > 1e-4]
+                 if 15.5 <= m.header.stamp.to_sec() <= 45.0 and m.pose.covariance[0] > 1e-4]
         assert not stale, 'tag %d held (stale) while the centre camera was out: a side camera sees it' % j
     worst = max(outage, key=lambda e: e[1])
     print('five cameras: fused position RMSE %.2f mm with every camera, p95 %.2f mm; centre camera out for 30 s: '

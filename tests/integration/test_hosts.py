@@ -1,0 +1,55 @@
+"""Camera pipelines on another host: camera_2's pipeline in a roslaunch of its own with its own
+address (ROS_IP 127.0.0.2), against the master of the main launch (the simulator, the fusion and the
+pipelines of cameras 0 and 1); the fused poses are as accurate as in one launch."""
+import pytest
+
+from conftest import ORIGIN_ARG
+from tycho_common.probe import SimClock, TopicRecorder
+from tycho_common.processes import Launches
+from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
+
+pytestmark = pytest.mark.integration
+ROBOTS = 20
+RMSE = 0.7e-3     # test_fusion.py's bound on the realistic chain in one launch
+
+
+def node_host(ros, name):
+    """The host part of the XML-RPC address node `name` registered with the master."""
+    import rosgraph
+    uri = rosgraph.Master('/test_hosts').lookupNode(name)
+    return uri.split('//', 1)[1].split(':', 1)[0]
+
+
+def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
+    from nav_msgs.msg import Odometry
+    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
+    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
+    recorder = TopicRecorder(ros, topics)
+    clock = SimClock(ros)
+    common = dict(camera='sim', calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG)
+    launch.start('tycho_launchers', 'multi_camera.launch', fusion='builtin', robot_count=ROBOTS,
+                 last_tag=ROBOTS - 1, use_sim_time='true', real_time_factor=0.5, cameras='camera_0,camera_1', **common)
+    second = Launches(dict(launch.env, ROS_IP='127.0.0.2'), launch.log_dir)
+    try:
+        host = second.start('tycho_launchers', 'multi_camera.launch', only_cameras='true', cameras='camera_2', **common)
+        recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 120,
+                            'fused output for every robot')
+        assert node_host(ros, '/camera_2/tracker') == '127.0.0.2', host.log_path
+        assert node_host(ros, '/camera_2/transformer') == '127.0.0.2'
+        assert node_host(ros, '/camera_0/tracker') == '127.0.0.1'
+        assert node_host(ros, '/cameras_camera_2') == '127.0.0.2'
+        start = clock.now()
+        clock.wait_until(start + 20.0, timeout=20.0 / 0.5 * 4 + 30)
+        recorded = recorder.stop()
+    finally:
+        clock.stop()
+        second.stop_all()
+    positions = []
+    for j in range(ROBOTS):
+        errors = [e for e in fused_errors(recorded['/epuck_%d/odometry/filtered' % j],
+                                          TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j])) if e[0] >= start]
+        assert len(errors) > 15 * 15, j
+        positions += [e[1] for e in errors]
+    print('camera_2 on a second host: fused position RMSE %.2f mm, max %.2f mm over %d outputs'
+          % (rmse(positions) * 1e3, max(positions) * 1e3, len(positions)))
+    assert rmse(positions) <= RMSE

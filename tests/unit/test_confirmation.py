@@ -126,3 +126,18 @@ def test_covariance_follows_the_camera_resolution_and_yaw_estimate():
     assert cov[8] == pytest.approx((math.sqrt(2) * 0.15 / 20.0) ** 2)          # 20 px marker side
     assert measurement_covariance(fine, 0.04, 'square_fit', 0.15)[8] == pytest.approx(cov[8] / 4)
     assert measurement_covariance(coarse, 0.04, 'top_edge', 0.15)[0] > cov[0]
+
+
+def test_covariance_adds_what_the_calibration_leaves_uncertain():
+    from tycho_common.camera_model import CameraModel
+    from tycho_sim.arena import load_layout
+    camera = load_layout()[1][2]
+    values = camera.model_in_arena((0.0, 0.0, 0.0), 0.14).to_values()
+    unknown = CameraModel.from_values(values)
+    assert unknown.uncertainty == 0.0
+    known = CameraModel.from_values(dict(values, fit={'view_error_mm': 0.5}))
+    assert known.uncertainty == pytest.approx(5e-4)
+    base, worse = (measurement_covariance(m, 0.04, 'square_fit', 0.15) for m in (unknown, known))
+    assert worse[0] == worse[4] == pytest.approx(base[0] + 0.25e-6) and worse[8] == base[8]
+    # A file's odd value is no uncertainty rather than a broken camera.
+    assert CameraModel.from_values(dict(values, fit={'view_error_mm': float('nan')})).uncertainty == 0.0

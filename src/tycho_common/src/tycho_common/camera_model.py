@@ -57,6 +57,9 @@ class CameraModel(object):
         self.translation = np.asarray(translation, np.float64).reshape(3)
         self.size = (int(size[0]), int(size[1]))
         self.tag_height = float(tag_height)
+        #: m, 1 σ of a position this model gives from its pose's own error, as its calibration
+        #: predicted it (camera_pose fit view_error_mm); 0: not known.
+        self.uncertainty = 0.0
         self._inverse_matrix = np.linalg.inv(self.matrix)
 
     @property
@@ -156,4 +159,8 @@ class CameraModel(object):
         problem = model.problem()
         if problem:
             raise CameraModelError('camera_pose: ' + problem)
+        fit = values.get('fit')
+        view_error = fit.get('view_error_mm', 0.0) if isinstance(fit, dict) else 0.0
+        if isinstance(view_error, (int, float)) and not isinstance(view_error, bool) and 0 <= view_error < 1e3:
+            model.uncertainty = float(view_error) * 1e-3
         return model

@@ -49,9 +49,11 @@ def measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma=CORNE
     Calibration or a CameraModel), for corners with independent errors of `corner_sigma` px: the centre
     is the mean of four corners; the yaw is the direction of one edge (top_edge) or the mean of four
     (square_fit), over a side of marker_size / metres per pixel px. A camera with smaller pixels
-    measures better, and says so."""
+    measures better, and says so; one whose pose its calibration knows less well (a camera model's
+    uncertainty) measures worse by that much, so that a fusion leans on the better-calibrated cameras
+    where views overlap."""
     metres_per_pixel = camera.metres_per_pixel()
-    position = (corner_sigma * metres_per_pixel / 2.0) ** 2
+    position = (corner_sigma * metres_per_pixel / 2.0) ** 2 + getattr(camera, 'uncertainty', 0.0) ** 2
     side = marker_size / metres_per_pixel
     yaw = (math.sqrt(2.0) * corner_sigma / side) ** 2 / (4.0 if yaw_estimate == 'square_fit' else 1.0)
     return (position, 0.0, 0.0, 0.0, position, 0.0, 0.0, 0.0, yaw)

@@ -50,6 +50,7 @@
   <arg name="use_sim_time" default="false" doc="sim: stamp with simulated time and publish /clock"/>
   <arg name="sim_camera_info_dir" default="" doc="sim: where the simulated cameras keep calibrations that camera_calibration commits (camera_I_calibration.yaml); empty: each publishes its lens as it is"/>
   <arg name="camera_outages" default="[]" doc="sim: cameras switched off, [[index, start s, end s], ...]"/>
+  <arg name="camera_bumps" default="[]" doc="sim: cameras moved, [[index, start s, dx, dy, dz, dyaw, dtilt_x, dtilt_y, ramp s], ...] (m, rad; ramp 0: at once)"/>
   <arg name="wrong_id_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen as another ID"/>
   <arg name="far_jump_rate" default="0.0" doc="sim: probability per camera and frame of a tag seen again elsewhere"/>
 
@@ -68,6 +69,7 @@
       <arg name="real_time_factor" value="$(arg real_time_factor)"/>
       <arg name="use_sim_time" value="$(arg use_sim_time)"/>
       <arg name="camera_outages" value="$(arg camera_outages)"/>
+      <arg name="camera_bumps" value="$(arg camera_bumps)"/>
       <arg name="camera_info_dir" value="$(arg sim_camera_info_dir)"/>
       <arg name="arena" value="$(arg arena)"/>
       <arg name="wrong_id_rate" value="$(arg wrong_id_rate)"/>

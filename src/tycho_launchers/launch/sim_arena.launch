@@ -18,6 +18,7 @@
   <arg name="arena_origin" default="" doc="pose [x, y, yaw] of the calibration board (the arena frame) in the world; empty: the simulator's default, 3 cm off centre, turned 2.9°"/>
   <arg name="camera_info_dir" default="" doc="where the simulated cameras keep their calibrations (camera_I_calibration.yaml, as camera_calibration's COMMIT stores them through camera/set_camera_info); empty: each camera publishes its lens as it is"/>
   <arg name="camera_outages" default="[]" doc="cameras switched off: [[index, start s, end s], ...] (simulated time)"/>
+  <arg name="camera_bumps" default="[]" doc="cameras moved: [[index, start s, dx, dy, dz, dyaw, dtilt_x, dtilt_y, ramp s], ...] (simulated time; m, rad; ramp 0: at once, else a steady drift)"/>
   <arg name="wrong_id_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen as another ID (misreads on purpose)"/>
   <arg name="far_jump_rate" default="0.0" doc="probability per camera and frame of a robot's tag seen again elsewhere (misreads on purpose)"/>
 
@@ -34,6 +35,7 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <rosparam if="$(eval arena_origin != '')" param="arena_origin" subst_value="true">$(arg arena_origin)</rosparam>
     <rosparam param="camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
+    <rosparam param="camera_bumps" subst_value="true">$(arg camera_bumps)</rosparam>
     <param name="wrong_id_rate" value="$(arg wrong_id_rate)"/>
     <param name="far_jump_rate" value="$(arg far_jump_rate)"/>
     <param name="camera_info_dir" value="$(arg camera_info_dir)"/>

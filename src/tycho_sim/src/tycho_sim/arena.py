@@ -8,6 +8,7 @@ import numpy as np
 from tycho_common.arena import ArenaError, load_arena
 from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.paths import package_dir
+from tycho_sim.bumps import STEP, camera_offset
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
 from tycho_sim.checkerboard import CheckerboardRenderer, CheckerboardTour
 from tycho_sim.lens import Rectifier
@@ -65,12 +66,15 @@ class Arena(object):
 
     def __init__(self, scenario='robots', robot_ids=tuple(range(20)), seed=0, realism='default',
                  arena_file=None, resolution=None, arena_origin=(0.0, 0.0, 0.0), camera_output='raw',
-                 checkerboard_camera=''):
+                 checkerboard_camera='', bumps=()):
         if isinstance(realism, str):
             if realism not in PRESETS:
                 raise ValueError('unknown realism preset %r (one of %s)' % (realism, ', '.join(PRESETS)))
             realism = PRESETS[realism]
         self.area_size, self.cameras = load_layout(arena_file, resolution)
+        self.mounted = list(self.cameras)        # where the layout hangs them, before any bump
+        self.bumps = list(bumps)
+        self.offsets = np.zeros((len(self.cameras), 6))
         if scenario == 'checkerboard':
             self.scene = CheckerboardTour(self.cameras, seed, checkerboard_camera)
             renderer = CheckerboardRenderer
@@ -89,6 +93,16 @@ class Arena(object):
     def step(self, dt):
         self.scene.step(dt)
         self.frame += 1
+        self._move_bumped(self.scene.time)
+
+    def _move_bumped(self, time):
+        """Moves each bumped camera to where its bumps have it at `time` (in steps of at most STEP)."""
+        for k, mounted in enumerate(self.mounted):
+            offset = camera_offset(self.bumps, k, time)
+            if np.any(np.abs(offset - self.offsets[k]) > STEP):
+                self.offsets[k] = offset
+                self.cameras[k] = mounted.moved(offset)
+                self.renderers[k].move_to(self.cameras[k])
 
     def render(self):
         """One image per camera as it sends it (camera_output: raw bayer_rggb8 or rectified bgr8), in

@@ -127,6 +127,12 @@ class Camera(object):
         # Rows: the camera's x, y, z axes in world coordinates (tipped about its own axes).
         self.rotation = (_about_x(self.tilt[0]) @ _about_y(self.tilt[1])).T @ straight_down
 
+    def moved(self, offset):
+        """This camera moved by `offset` (dx, dy, dz, dyaw, dtilt_x, dtilt_y) of its layout pose."""
+        dx, dy, dz, dyaw, dtx, dty = offset
+        return Camera(self.name, self.info, self.position + (dx, dy, dz), self.yaw + dyaw,
+                      (self.tilt[0] + dtx, self.tilt[1] + dty))
+
     def project(self, points):
         """Rectified pixel coordinates (…, 2) of world points (…, 3)."""
         rel = (np.asarray(points, np.float64) - self.position) @ self.rotation.T

@@ -141,17 +141,28 @@ class CameraRenderer(object):
         self.encoding = 'bayer_rggb8' if self.raw else 'bgr8'
         self.rng = np.random.default_rng(seed)        # the fixed parts: noise bank, lamps, floor speckle
         self.dictionary = aruco.get_dictionary(dictionary_name)
-        # The pinhole picture the bodies are drawn in: the lens's ideal one (K) or the rectified one (P).
-        pinhole = camera.lens.K if self.raw else camera.rectified_matrix
-        self.homography = camera.plane_homography(TAG_HEIGHT, pinhole)
-        self.floor_homography = camera.plane_homography(0.0, pinhole)
-        self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)
         # (h, w, 2) float32: the pinhole pixel each raw pixel shows.
         self.maps = np.dstack(camera.lens.ideal_maps()) if self.raw and camera.lens.distorts else None
         self.stretch = camera.lens.max_stretch() if self.maps is not None else 1.0
         self.channels = bayer_channels(0, 0, camera.width, camera.height) if self.raw else None
         self._textures = {}
+        self._place(camera)
         self._build_backgrounds()
+
+    def _place(self, camera):
+        """Where `camera` (this one's lens, anywhere) looks: the planes' homographies."""
+        self.camera = camera
+        # The pinhole picture the bodies are drawn in: the lens's ideal one (K) or the rectified one (P).
+        pinhole = camera.lens.K if self.raw else camera.rectified_matrix
+        self.homography = camera.plane_homography(TAG_HEIGHT, pinhole)
+        self.floor_homography = camera.plane_homography(0.0, pinhole)
+        self.pixel_size = camera.metres_per_pixel(TAG_HEIGHT)
+
+    def move_to(self, camera):
+        """Films from `camera`, this camera moved (a bump): the floor is seen from there, the sensor's
+        noise and light stay."""
+        self._place(camera)
+        self._build_clean()
 
     def _pinhole_of_pixels(self):
         """(h, w, 2): where each pixel of the sent image lies in the pinhole picture."""
@@ -166,17 +177,24 @@ class CameraRenderer(object):
         h, w = cam.height, cam.width
         shape = (h, w) if self.raw else (h, w, 3)
         self.gain = self._light_gain(h, w) if fx.light_falloff > 0 else np.ones((h, w), np.float32)
-        albedo = self._floor_albedo() if fx.tiled_floor else np.full((h, w), FLOOR_GREY, np.float32)
-        clean = 255.0 * albedo * self.gain
-        if not self.raw:
-            clean = clean[..., None].repeat(3, axis=2)
+        if fx.tiled_floor:      # the floor's speckle is drawn before the noise bank, as it always was
+            self._speckle = cv2.GaussianBlur(self.rng.normal(0, 0.03, (h, w)).astype(np.float32), (0, 0), 1.5)
         if fx.noise_sigma > 0:
             self.noise = [np.rint(self.rng.normal(0.0, fx.noise_sigma, shape)).astype(np.int16)
                           for _ in range(NOISE_BANK)]
         else:
             self.noise = [np.zeros(shape, np.int16)]
-        self.backgrounds = [np.clip(clean + n + 0.5, 0, 255).astype(np.uint8) for n in self.noise]
         self.gain255 = 255.0 * self.gain if self.raw else (255.0 * self.gain)[..., None]
+        self._build_clean()
+
+    def _build_clean(self):
+        """The empty floor as the camera sees it from where it is, with each noise of the bank."""
+        h, w = self.camera.height, self.camera.width
+        albedo = self._floor_albedo() if self.realism.tiled_floor else np.full((h, w), FLOOR_GREY, np.float32)
+        clean = 255.0 * albedo * self.gain
+        if not self.raw:
+            clean = clean[..., None].repeat(3, axis=2)
+        self.backgrounds = [np.clip(clean + n + 0.5, 0, 255).astype(np.uint8) for n in self.noise]
 
     def _light_gain(self, h, w):
         # On a coarse grid, then resized: vignetting plus two lamp spots.
@@ -200,8 +218,7 @@ class CameraRenderer(object):
         joint = (np.abs(world[..., 0] - np.round(world[..., 0] / tile) * tile) < 0.005) | \
                 (np.abs(world[..., 1] - np.round(world[..., 1] / tile) * tile) < 0.005)
         albedo = np.where(joint, 0.22, albedo)
-        speckle = cv2.GaussianBlur(self.rng.normal(0, 0.03, albedo.shape).astype(np.float32), (0, 0), 1.5)
-        return np.clip(albedo + speckle, 0.0, 1.0).astype(np.float32)
+        return np.clip(albedo + self._speckle, 0.0, 1.0).astype(np.float32)
 
     def _layer_texture(self, layer):
         if layer.kind == 'tag':

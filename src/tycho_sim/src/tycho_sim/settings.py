@@ -1,6 +1,7 @@
 """The simulator node's parameters, declared once, and the Arena they describe."""
 from tycho_common.params import Param, non_negative, one_of, positive
 from tycho_sim.arena import Arena
+from tycho_sim.bumps import bumps_from_values, bumps_problem
 from tycho_sim.render import CAMERA_OUTPUTS, PRESETS
 from tycho_sim.world import DEFAULT_BOARD_POSE, SCENARIOS
 
@@ -74,6 +75,9 @@ SIM_PARAMS = (
           'elsewhere in that camera\'s view (misreads on purpose)', probability),
     Param('camera_outages', [], list, 'cameras switched off: [[camera index, start s, end s], ...] in '
           'simulated seconds since the start; an off camera publishes nothing', _outages),
+    Param('camera_bumps', [], list, 'cameras moved during the run: [[camera index, start s, dx, dy, dz, dyaw, '
+          'dtilt_x, dtilt_y, ramp s], ...]: from start (simulated s) on, the camera\'s layout pose is off by '
+          'that much (m, rad), at once (ramp 0) or steadily over ramp s (a sagging mount)', bumps_problem),
 )
 
 
@@ -93,4 +97,5 @@ def arena_from(values):
                  realism=realism_from(values), arena_file=values['arena'] or None,
                  resolution=tuple(values['resolution']) or None,
                  arena_origin=tuple(values['arena_origin']), camera_output=values['camera_output'],
-                 checkerboard_camera=values['checkerboard_camera'])
+                 checkerboard_camera=values['checkerboard_camera'],
+                 bumps=bumps_from_values(values['camera_bumps']))

@@ -64,6 +64,8 @@ def test_videos_from_the_command_line_replace_the_description_and_cameras_withou
     args = given['north']['/l/pipeline.launch']
     assert (args['video'], args['intrinsics']) == ('/v/n.mkv', '/info/north_calibration.yaml')
     assert 'videos' not in args and 'camera_info_dir' not in args
+    # Off the end of the list: no video, even where the description has one (south's webcam 1).
+    assert list(tree({'camera': 'video', 'videos': '/v/a.mkv'})) == ['centre']
 
 
 def test_only_the_cameras_asked_for_and_unknown_names_refused():

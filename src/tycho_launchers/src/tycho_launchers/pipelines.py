@@ -14,9 +14,6 @@ from tycho_common.files import write_atomically
 from tycho_fusion.config import FusionConfigError, camera_inputs
 from tycho_launchers.rviz import rviz_config
 
-#: Arguments the per-camera launch files take from the description, not from the shared ones.
-PER_CAMERA_ARGS = ('index', 'name', 'video', 'intrinsics')
-
 
 def launch_value(value):
     """A YAML value as roslaunch writes it in an argument."""
@@ -36,12 +33,13 @@ def selected_cameras(arena, only=()):
 
 
 def camera_args(camera, shared):
-    """The arguments of `camera`'s include: the shared ones, then its own. A video given on the command
-    line (shared 'videos', one per camera in the description's order) replaces the description's;
+    """The arguments of `camera`'s include: the shared ones, then its own (index, name, video,
+    intrinsics). Videos given on the command line (shared 'videos', one per camera in the
+    description's order; a camera left empty or off the end has none) replace the description's;
     a camera_info_dir replaces the description's intrinsics by <dir>/<name>_calibration.yaml."""
     args = {k: launch_value(v) for k, v in shared.items() if k not in ('videos', 'camera_info_dir')}
-    videos = [v.strip() for v in str(shared.get('videos', '')).split(',')] if shared.get('videos') else []
-    video = videos[camera.index] if camera.index < len(videos) else camera.video
+    videos = [v.strip() for v in str(shared.get('videos', '')).split(',')] if shared.get('videos') else None
+    video = camera.video if videos is None else (videos[camera.index] if camera.index < len(videos) else '')
     info_dir = str(shared.get('camera_info_dir', '') or '')
     args.update(index=str(camera.index), name=camera.name, video=video,
                 intrinsics='%s/%s_calibration.yaml' % (info_dir.rstrip('/'), camera.name) if info_dir

@@ -70,6 +70,12 @@ def test_a_wrong_description_is_refused_saying_what_and_where(document, message)
     assert str(error.value).startswith('arena description /lab/arena.yaml: ')
 
 
+def test_a_file_of_a_package_that_is_not_there_is_refused():
+    with pytest.raises(ArenaError, match="no ROS package 'tycho_lenses'"):
+        arena_from_document({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2],
+                                                              'lens': 'package://tycho_lenses/a.yaml'}}]}, '/l/a.yaml')
+
+
 def test_an_unreadable_description_is_refused(tmp_path):
     with pytest.raises(ArenaError, match='cannot be read'):
         load_arena(str(tmp_path / 'missing.yaml'))

@@ -60,7 +60,10 @@ def resolve_file(value, base_dir):
     relative to `base_dir`."""
     if value.startswith('package://'):
         package, _, rest = value[len('package://'):].partition('/')
-        return os.path.join(sibling_package_dir(package), rest)
+        try:
+            return os.path.join(sibling_package_dir(package), rest)
+        except Exception as error:      # rospkg.ResourceNotFound, or no ROS package path at all
+            raise ArenaError('%s: no ROS package %r (%s)' % (value, package, type(error).__name__))
     if value.startswith('file://'):
         return value[len('file://'):]
     return value if os.path.isabs(value) else os.path.join(base_dir, value)

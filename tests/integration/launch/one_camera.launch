@@ -5,7 +5,13 @@
   <arg name="search" default="regions" doc="the tracker's search: regions | full"/>
   <include ns="camera_0" file="$(find tycho_launchers)/launch/camera_pipeline.launch">
     <arg name="index" value="0"/>
+    <arg name="name" value="camera_0"/>
     <arg name="camera" value="sim"/>
+    <arg name="video" value=""/>
+    <arg name="video_fps" value="15"/>
+    <arg name="video_dir" value=""/>
+    <arg name="intrinsics" value=""/>
+    <arg name="compress" value="false"/>
     <arg name="camera_output" value="rectified"/>
     <arg name="crop" value="false"/>
     <arg name="calibration_dir" value="$(arg calibration_dir)"/>

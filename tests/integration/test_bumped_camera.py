@@ -24,7 +24,7 @@ def offsets(recorded, camera, since, until):
         truth = truths.get(frame.header.stamp)
         if truth is None or not since <= t < until:
             continue
-        out += [(p.pose.position.x - truth[p.id][0], p.pose.position.y - truth[p.id][1])
+        out += [(p.x - truth[p.id][0], p.y - truth[p.id][1])
                 for p in frame.tags if p.id in truth]
     return np.array(out)
 

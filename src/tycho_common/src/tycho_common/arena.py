@@ -3,7 +3,7 @@ each (tycho_launchers/config/arena.yaml; docs/arena.md). Every tool that needs t
 here: the launch of the camera pipelines, the fusion's inputs, the calibration supervisors, the
 simulator, the recorder and the ArUco analysis.
 
-    area_size: [3.0, 3.0]          # m, the tracked area (the simulator's floor, RViz)
+    area_size: [3.0, 3.0]          # m, the tracked area (the simulator's floor)
     cameras:
       - name: camera_0             # ROS name: the camera's namespace and tf frame
         vimba: {ip: ..., guid: ...}   # arguments of mono_camera.launch (avt_vimba_camera)

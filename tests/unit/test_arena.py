@@ -4,7 +4,8 @@ import os
 import pytest
 import yaml
 
-from tycho_common.arena import ArenaError, arena_from_document, camera_named, default_arena_file, load_arena
+from tycho_common.arena import ArenaError, arena_from_document, default_arena_file, load_arena
+from tycho_launchers.pipelines import selected_cameras
 from tycho_sim.arena import load_layout
 
 
@@ -40,9 +41,9 @@ def test_file_names_are_relative_to_the_description_or_in_a_package(tmp_path):
     assert os.path.isfile(arena.cameras[0].sim.lens)
     assert arena.cameras[0].sim.tilt == (0.0, 0.0) and arena.cameras[0].sim.yaw == 0.0
     assert arena.cameras[1].intrinsics == '/abs/side.yaml' and arena.cameras[1].sim is None
-    assert camera_named(arena, 'side').index == 1
-    with pytest.raises(ArenaError, match="no camera 'front' .*top, side"):
-        camera_named(arena, 'front')
+    assert [c.index for c in selected_cameras(arena, ['side'])] == [1]
+    with pytest.raises(ArenaError, match="no camera front .*top, side"):
+        selected_cameras(arena, ['front'])
 
 
 @pytest.mark.parametrize('document, message', [
@@ -60,6 +61,7 @@ def test_file_names_are_relative_to_the_description_or_in_a_package(tmp_path):
     ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, -1]}}]}, 'z above the floor'),
     ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2], 'tilt': [0, 1.0], 'lens': 'x'}}]}, 'tilt'),
     ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, float('nan')]}}]}, 'position'),
+    ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 10 ** 400]}}]}, 'position'),
     ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2]}}]}, 'lens must name'),
     ({'cameras': [{'name': 'a', 'sim': {'position': [0, 0, 2], 'lens': 'x', 'height': 2}}]}, r'unknown key\(s\) height'),
     ({'cameras': [{'name': 'c%d' % k} for k in range(65)]}, 'at most 64'),

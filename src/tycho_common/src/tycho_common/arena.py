@@ -16,12 +16,12 @@ Relative file names are relative to the description's directory; `package://<pac
 file of a ROS package, as camera_info_manager reads them.
 """
 import collections
-import math
 import os
 import re
 
 import yaml
 
+from tycho_common.checks import finite_numbers
 from tycho_common.params import Param
 from tycho_common.paths import package_dir
 
@@ -88,7 +88,7 @@ def arena_from_document(document, path):
     if not isinstance(document, dict) or not isinstance(document.get('cameras'), list) or not document['cameras']:
         fail('needs a non-empty list "cameras"')
     area = document.get('area_size', [3.0, 3.0])
-    if not (_numbers(area, 2) and all(v > 0 for v in area)):
+    if not (finite_numbers(area, 2) and all(v > 0 for v in area)):
         fail('area_size must be [length, width] in m, both positive')
     if len(document['cameras']) > MAX_CAMERAS:
         fail('%d cameras: at most %d' % (len(document['cameras']), MAX_CAMERAS))
@@ -135,11 +135,11 @@ def _sim_camera(entry, base, fail):
     if unknown:
         fail('unknown key(s) %s (known: %s)' % (', '.join(unknown), ', '.join(sorted(_SIM_KEYS))))
     position, yaw, tilt = entry.get('position'), entry.get('yaw', 0.0), entry.get('tilt', [0.0, 0.0])
-    if not _numbers(position, 3) or position[2] <= 0:
+    if not finite_numbers(position, 3) or position[2] <= 0:
         fail('position must be [x, y, z] in m, z above the floor')
-    if not _numbers([yaw], 1):
+    if not finite_numbers([yaw], 1):
         fail('yaw must be a number (rad)')
-    if not _numbers(tilt, 2) or max(abs(t) for t in tilt) > 0.5:
+    if not finite_numbers(tilt, 2) or max(abs(t) for t in tilt) > 0.5:
         fail('tilt must be [about image x, about image y] in rad, each within ±0.5')
     if not isinstance(entry.get('lens'), str):
         fail('lens must name the simulated lens\'s camera_info file')
@@ -147,22 +147,8 @@ def _sim_camera(entry, base, fail):
                      resolve_file(entry['lens'], base))
 
 
-def _numbers(values, count):
-    return (isinstance(values, (list, tuple)) and len(values) == count
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values))
-
-
 def camera_names(arena):
     return [camera.name for camera in arena.cameras]
-
-
-def camera_named(arena, name):
-    """The ArenaCamera `name`; ArenaError naming the known ones otherwise."""
-    for camera in arena.cameras:
-        if camera.name == name:
-            return camera
-    raise ArenaError('arena description %s has no camera %r (it has %s)' % (arena.path, name,
-                                                                        ', '.join(camera_names(arena))))
 
 
 #: The parameters of a node that works on every camera of the arena (or on those it is given).
@@ -172,7 +158,14 @@ ARENA_PARAMS = (
 )
 
 
-def cameras_of_params(params):
-    """The camera names that ARENA_PARAMS values select: ~cameras if given, else the description's."""
+def cameras_of_params(params, log_fatal, node):
+    """The camera names that ARENA_PARAMS values select: ~cameras if given, else the description's; a
+    description that cannot be used is one fatal line (`node`: who says it) and exit status 1."""
     given = [str(name).strip('/') for name in params['cameras'] if str(name).strip('/')]
-    return given or camera_names(load_arena(params['arena'] or None))
+    if given:
+        return given
+    try:
+        return camera_names(load_arena(params['arena'] or None))
+    except ArenaError as error:
+        log_fatal('%s: %s' % (node, error))
+        raise SystemExit(1)

@@ -99,6 +99,18 @@ class StampCheck(object):
         return None
 
 
+def finite_numbers(values, count):
+    """Whether `values` is a list or tuple of `count` finite real numbers (booleans are not numbers; an
+    integer too large for a float is not finite)."""
+    if not (isinstance(values, (list, tuple)) and len(values) == count
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)):
+        return False
+    try:
+        return all(np.isfinite(float(v)) for v in values)
+    except OverflowError:
+        return False
+
+
 def positive_semidefinite_3x3(covariances):
     """(k,) bool: which of the (k, 3, 3) matrices are finite, symmetric and positive semi-definite.
 

@@ -44,7 +44,7 @@ def run_supervisor(label):
     import rospy
     from std_msgs.msg import Bool
 
-    from tycho_common.arena import ARENA_PARAMS, ArenaError, cameras_of_params
+    from tycho_common.arena import ARENA_PARAMS, cameras_of_params
     from tycho_common.params import Param, non_negative, print_help_if_asked, read_node_params
 
     params_spec = (
@@ -53,11 +53,7 @@ def run_supervisor(label):
     print_help_if_asked(sys.argv, SUPERVISOR_DOC % label, params_spec)
     rospy.init_node('supervisor')
     params = read_node_params(params_spec, rospy.get_param, rospy.logfatal)
-    try:
-        cameras = cameras_of_params(params)
-    except ArenaError as error:
-        rospy.logfatal('%s: %s', label, error)
-        raise SystemExit(1)
+    cameras = cameras_of_params(params, rospy.logfatal, label)
     watch = CalibrationWatch(cameras)
     for camera in cameras:
         rospy.Subscriber('/%s/alive' % camera, Bool,

@@ -5,6 +5,8 @@ import collections
 
 import numpy as np
 
+from tycho_common.checks import finite_numbers
+
 Bump = collections.namedtuple('Bump', 'camera start offset ramp')
 Bump.__doc__ = """camera index; start (simulated s since the start); offset (dx, dy, dz, dyaw, dtilt_x,
 dtilt_y); ramp (s over which the offset is reached; 0: at once)."""
@@ -16,11 +18,9 @@ STEP = (2e-5, 2e-5, 2e-5, 2e-6, 2e-6, 2e-6)
 def bumps_problem(value):
     """Why `value` is not a list of [camera index, start s, dx, dy, dz, dyaw, dtilt_x, dtilt_y, ramp s],
     or None."""
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
     for entry in value:
         if not (isinstance(entry, list) and len(entry) == 9 and isinstance(entry[0], int)
-                and not isinstance(entry[0], bool) and entry[0] >= 0 and all(number(v) for v in entry[1:])
+                and not isinstance(entry[0], bool) and entry[0] >= 0 and finite_numbers(entry[1:], 8)
                 and entry[8] >= 0 and max(abs(v) for v in entry[2:5]) <= 1.0 and max(abs(v) for v in entry[5:8]) <= 0.5):
             return ('must be a list of [camera index, start s, dx, dy, dz (m, within 1), dyaw, dtilt_x, dtilt_y '
                     '(rad, within 0.5), ramp s (0: at once)]')

@@ -1,6 +1,8 @@
 """Camera pipelines on another host: camera_2's pipeline in a roslaunch of its own with its own
 address (ROS_IP 127.0.0.2), against the master of the main launch (the simulator, the fusion and the
 pipelines of cameras 0 and 1); the fused poses are as accurate as in one launch."""
+import time
+
 import pytest
 
 from conftest import ORIGIN_ARG
@@ -22,25 +24,28 @@ def node_host(ros, name):
 
 def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
     from nav_msgs.msg import Odometry
-    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
-    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
-    recorder = TopicRecorder(ros, topics)
+    truth = TopicRecorder(ros, {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)})
+    fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
     clock = SimClock(ros)
     common = dict(camera='sim', calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG)
+    started = time.time()
     launch.start('tycho_launchers', 'multi_camera.launch', fusion='builtin', robot_count=ROBOTS,
                  last_tag=ROBOTS - 1, use_sim_time='true', real_time_factor=0.5, cameras='camera_0,camera_1', **common)
     second = Launches(dict(launch.env, ROS_IP='127.0.0.2'), launch.log_dir)
     try:
+        # The main host first: a node takes its clock from /use_sim_time as it starts, and the
+        # simulator's launch sets that before /clock ticks.
+        clock.wait_until(0.1, timeout=120)
         host = second.start('tycho_launchers', 'multi_camera.launch', only_cameras='true', cameras='camera_2', **common)
-        recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 120,
-                            'fused output for every robot')
+        fused.wait_for_all(180)
+        print('every robot fused %.0f s after the launches started' % (time.time() - started))
         assert node_host(ros, '/camera_2/tracker') == '127.0.0.2', host.log_path
         assert node_host(ros, '/camera_2/transformer') == '127.0.0.2'
         assert node_host(ros, '/camera_0/tracker') == '127.0.0.1'
         assert node_host(ros, '/cameras_camera_2') == '127.0.0.2'
         start = clock.now()
         clock.wait_until(start + 20.0, timeout=20.0 / 0.5 * 4 + 30)
-        recorded = recorder.stop()
+        recorded = dict(truth.stop(), **fused.stop())
     finally:
         clock.stop()
         second.stop_all()

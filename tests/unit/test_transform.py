@@ -56,7 +56,7 @@ def test_unknown_ids_and_duplicates_are_reported_and_dropped():
     assert any('tag ID 7 detected 2 times' in p.text for p in problems)
 
 
-def test_markers_outside_the_image_or_not_squares_are_dropped():
+def test_markers_outside_the_image_at_its_edge_or_not_squares_are_dropped():
     good = [10, 10, 20, 10, 20, 20, 10, 20]
     markers = {1: good, 2: [1610, 10, 1625, 10, 1625, 20, 1610, 20],          # a corner beyond the width
                3: [10, 1210, 20, 1210, 20, 1221, 10, 1221],                    # beyond the height
@@ -64,13 +64,18 @@ def test_markers_outside_the_image_or_not_squares_are_dropped():
                5: [10, 10, 20, 10, 30, 10, 40, 10],                            # collinear
                6: [10, 10, 12, 10, 12, 12, 10, 12],                            # 4 px²
                7: [10, 10, 20, 10, 12, 12, 10, 20],                            # not convex
-               8: [0, 0, 1620, 0, 1620, 1220, 0, 1220]}                        # the whole image: a square
+               8: [400, 300, 1200, 300, 1200, 900, 400, 900],                  # a large square
+               9: [100, 1199, 120, 1199, 120, 1219, 100, 1219],                # 1 px from the edge: cut off?
+               10: [100, 1195, 120, 1195, 120, 1215, 100, 1215],               # 5 px: its margin is in view
+               11: [0, 0, 1620, 0, 1620, 1220, 0, 1220]}                       # the whole image
     data = [1, 2] + [v for tag, corners in markers.items() for v in [tag] + corners]
     poses, problems = frame_poses(decode_positions(data), EXAMPLE, 50, IMAGE)
-    assert [p.tag_id for p in poses] == [1, 8]
+    assert [p.tag_id for p in poses] == [1, 8, 10]
     kinds = sorted(p.kind for p in problems)
-    assert kinds == ['corners outside the image'] * 2 + ['degenerate marker'] * 4
+    assert kinds == ['corners at the image edge'] * 4 + ['degenerate marker'] * 4
     assert any('tag 2: a corner outside the 1620 x 1220 image' in p.text for p in problems)
+    assert any('tag 9: a corner outside the 1620 x 1220 image or within 4.0 px of its edge' in p.text
+               for p in problems)
 
 
 def test_calibration_values_are_checked():

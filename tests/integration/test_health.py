@@ -17,9 +17,9 @@ from tycho_common.probe import SimClock, TopicRecorder
 
 pytestmark = pytest.mark.integration
 ROBOTS = 10
-# On simulated time: the diagnostics at real time (the built-in fusion's pipeline holds it on two
-# cores), RViz (software rendering under Xvfb, a core of its own) at half of it.
-REAL_TIME = {'use_sim_time': 'true', 'real_time_factor': 1.0}
+# On simulated time at half of real time: a two-core machine that runs the three pipelines, the fusion
+# and the simulator at real time is nearly full, and a busier one would drop camera images (ERROR on
+# /diagnostics, rightly). RViz renders in software under Xvfb, a core of its own.
 SLOW = {'use_sim_time': 'true', 'real_time_factor': 0.5}
 
 
@@ -74,7 +74,7 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     outages = '[[2,20,30],[0,40,50],[1,40,50],[2,40,50]]'
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                  last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG,
-                 camera_outages=outages, **REAL_TIME)
+                 camera_outages=outages, **SLOW)
     try:
         recorder.wait_until(lambda m: any(levels(m['/diagnostics'], '/fusion', 'fusion')), 120, 'fusion diagnostics')
         # The status view, in a pseudo-terminal as over ssh.
@@ -87,7 +87,7 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
         assert all_ok(lines)
         markers = TopicRecorder(ros, {'/tycho/markers': MarkerArray},
                                 keep=lambda m: (clock.now(), [mk.text for mk in m.markers if mk.ns == 'labels']))
-        clock.wait_until(56.0, timeout=150)
+        clock.wait_until(56.0, timeout=56.0 / 0.5 * 2 + 60)
         recorded, stamps, drawn = recorder.stop(), infos.stop(), markers.stop()
     finally:
         clock.stop()
@@ -103,7 +103,8 @@ def test_diagnostics_status_view_and_stale_robots(ros, launch, calibration_dir):
     # the machine needs; OK well before every camera goes off.
     assert error_at - off <= 2.0 and cleared_at - on <= 2.0 and ok_at < off_all - 2.0
     # Back for good: no ERROR until every camera goes off (a loaded machine may drop frames: WARN).
-    assert all(level < 2 for t, level, _ in camera_2 if on + 2.0 < t < off_all)
+    errors = [(t, values) for t, level, values in camera_2 if level == 2 and on + 2.0 < t < off_all]
+    assert not errors, errors
     fusion = levels(recorded['/diagnostics'], '/fusion', 'fusion')
     stale = [(t, int(values['stale'])) for t, _, values in fusion if off_all < t < on_all]
     assert any(count == ROBOTS for _, count in stale), stale

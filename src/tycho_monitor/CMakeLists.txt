@@ -5,5 +5,5 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
 
-catkin_install_python(PROGRAMS nodes/markers nodes/status
+catkin_install_python(PROGRAMS nodes/consistency nodes/markers nodes/status
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

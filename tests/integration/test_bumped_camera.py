@@ -1,6 +1,6 @@
 """A camera bumped during the run (the simulator's camera_bumps): from then on it films from where it
-was moved to, and its poses through the old calibration are off by just that — the case the
-consistency check and the recalibration from the robots have to catch."""
+was moved to, its poses through the old calibration off by just that, and the consistency monitor
+says so within seconds, with the offset and rotation, while the other cameras stay OK."""
 import math
 
 import numpy as np
@@ -8,50 +8,99 @@ import pytest
 
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
 from tycho_common.probe import SimClock, TopicRecorder
+from tycho_monitor.consistency import fit_pair
 from tycho_sim.evaluation import truth_by_stamp
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
-BUMP_AT, SHIFT = 12.0, (0.005, -0.002, 0.0)      # camera 1 moved 5 mm along world x, −2 mm along y
+# Camera 1 moved 5 mm along world x, −2 mm along y and turned 0.3° about the vertical.
+BUMP_AT, SHIFT, YAW = 20.0, (0.005, -0.002, 0.0), math.radians(0.3)
+END = BUMP_AT + 10.0
+ALARM_WITHIN = 5.0         # s
 
 
-def offsets(recorded, camera, since, until):
-    """Per pose of `camera` stamped in [since, until): its position minus the truth at its stamp (m)."""
+def poses_and_truths(recorded, camera, since, until):
+    """(truths (n, 2), poses less truths (n, 2)) of `camera`'s poses stamped in [since, until)."""
     truths = truth_by_stamp({j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)})
-    out = []
+    where, off = [], []
     for frame in recorded['/%s/tag_poses' % camera]:
-        t = frame.header.stamp.to_sec()
         truth = truths.get(frame.header.stamp)
-        if truth is None or not since <= t < until:
+        if truth is None or not since <= frame.header.stamp.to_sec() < until:
             continue
-        out += [(p.x - truth[p.id][0], p.y - truth[p.id][1])
-                for p in frame.tags if p.id in truth]
-    return np.array(out)
+        for p in frame.tags:
+            if p.id in truth:
+                where.append(truth[p.id][:2])
+                off.append((p.x - truth[p.id][0], p.y - truth[p.id][1]))
+    return np.array(where), np.array(off)
 
 
-def test_a_bumped_camera_films_from_where_it_was_moved(ros, launch, calibration_dir):
+def error_at(fit, centre):
+    """(offset (2,) m, rotation rad) a PairFit gives at `centre`."""
+    local = np.asarray(centre) - fit.centre
+    return fit.offset + fit.rotation * np.array([-local[1], local[0]]) + fit.scale * local, fit.rotation
+
+
+def consistency(msg):
+    """(stamp, [(camera, level, values)]) of the consistency monitor's statuses in a DiagnosticArray."""
+    return msg.header.stamp.to_sec(), [(s.hardware_id, s.level, {kv.key: kv.value for kv in s.values})
+                                       for s in msg.status if s.name.split(':')[0].endswith('consistency')]
+
+
+def test_a_bumped_camera_is_noticed_with_its_offset(ros, launch, calibration_dir):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PolygonStamped
     from nav_msgs.msg import Odometry
     from tycho_msgs.msg import TagPoses
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     topics.update({'/camera_%d/tag_poses' % i: TagPoses for i in range(3)})
+    topics.update({'/camera_%d/view' % i: PolygonStamped for i in range(3)})
     recorder = TopicRecorder(ros, topics)
+    statuses = TopicRecorder(ros, {'/diagnostics': DiagnosticArray}, keep=consistency)
     clock = SimClock(ros)
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=ROBOTS,
                  calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, use_sim_time='true', real_time_factor=0.5,
-                 camera_bumps='[[1,%g,%g,%g,%g,0,0,0,0]]' % ((BUMP_AT,) + SHIFT))
+                 camera_bumps='[[1,%g,%g,%g,%g,%g,0,0,0]]' % ((BUMP_AT,) + SHIFT + (YAW,)))
     try:
-        clock.wait_until(BUMP_AT + 8.0, timeout=(BUMP_AT + 8.0) / 0.5 * 4 + 60)
+        clock.wait_until(END, timeout=END / 0.5 * 4 + 60)
     finally:
         clock.stop()
-    recorded = recorder.stop()
-    # Through the old calibration, a camera moved by d sees the tag plane moved by −d: in the arena
-    # frame, −d turned by the board's yaw.
+    recorded, reports = recorder.stop(), statuses.stop()['/diagnostics']
+    levels = {camera: [(t, level, values) for t, found in reports for c, level, values in found if c == camera]
+              for camera in ('camera_0', 'camera_1', 'camera_2')}
+
+    # What the bump did to each camera's poses, from the truth: through the old calibration, a camera
+    # moved by d sees the tag plane moved by −d (in the arena frame, −d turned by the board's yaw) and
+    # turned by its yaw, about the point under the camera (near the view's centre: the cameras tilt 2°).
     c, s = math.cos(-ARENA_ORIGIN[2]), math.sin(-ARENA_ORIGIN[2])
     expected = -np.array([c * SHIFT[0] - s * SHIFT[1], s * SHIFT[0] + c * SHIFT[1]])
-    for camera, moved in (('camera_0', False), ('camera_1', True), ('camera_2', False)):
-        before, after = offsets(recorded, camera, 3.0, BUMP_AT), offsets(recorded, camera, BUMP_AT + 0.2, 1e9)
-        assert len(before) > 200 and len(after) > 200, camera
-        shift = np.median(after, axis=0) - np.median(before, axis=0)
-        print('%s: median offset from the truth %s mm before the bump, %s mm after' % (
-            camera, np.round(np.median(before, axis=0) * 1e3, 2), np.round(np.median(after, axis=0) * 1e3, 2)))
-        assert np.linalg.norm(shift - (expected if moved else 0.0)) < 0.4e-3, camera
+    changes = {}
+    for camera in ('camera_0', 'camera_1', 'camera_2'):
+        outline = [(p.x, p.y) for p in recorded['/%s/view' % camera][-1].polygon.points]
+        centre = np.mean(outline, axis=0)
+        before = fit_pair(camera, 'truth', *poses_and_truths(recorded, camera, 5.0, BUMP_AT))
+        after = fit_pair(camera, 'truth', *poses_and_truths(recorded, camera, BUMP_AT + 0.2, END))
+        assert before.count > 500 and after.count > 500, camera
+        (offset_0, turn_0), (offset_1, turn_1) = error_at(before, centre), error_at(after, centre)
+        changes[camera] = (offset_1 - offset_0, turn_1 - turn_0)
+        print('%s, from the truth: offset at its view centre %s mm, rotation %.3f° before the bump; %s mm, %.3f° after'
+              % (camera, np.round(offset_0 * 1e3, 2), math.degrees(turn_0), np.round(offset_1 * 1e3, 2),
+                 math.degrees(turn_1)))
+    assert np.linalg.norm(changes['camera_1'][0] - expected) < 0.6e-3
+    assert abs(abs(math.degrees(changes['camera_1'][1])) - 0.3) < 0.02
+    for camera in ('camera_0', 'camera_2'):
+        assert np.linalg.norm(changes[camera][0]) < 0.3e-3 and abs(math.degrees(changes[camera][1])) < 0.01
+
+    # The monitor: no alarm before the bump, or ever for the others; camera 1 WARN within seconds, its
+    # estimate what the truth shows.
+    assert all(level == 0 for t, level, _ in levels['camera_1'] if t < BUMP_AT), levels['camera_1']
+    for camera in ('camera_0', 'camera_2'):
+        assert levels[camera] and all(level == 0 for _, level, _ in levels[camera]), levels[camera]
+    alarm = min(t for t, level, _ in levels['camera_1'] if level >= 1 and t >= BUMP_AT)
+    t, level, values = levels['camera_1'][-1]
+    offset = np.array([float(v) for v in values['offset x, y (mm)'].split(',')]) * 1e-3
+    rotation = math.radians(float(values['rotation (deg)']))
+    print('camera_1 bumped at %.1f s: WARN at %.1f s; estimated offset %s mm, rotation %.3f°, up to %s mm over its view'
+          % (BUMP_AT, alarm, np.round(offset * 1e3, 2), math.degrees(rotation), values['largest (mm)']))
+    assert alarm - BUMP_AT <= ALARM_WITHIN and level == 1
+    assert np.linalg.norm(offset - changes['camera_1'][0]) < 1e-3
+    assert abs(math.degrees(rotation - changes['camera_1'][1])) < 0.05

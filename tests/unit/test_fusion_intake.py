@@ -8,7 +8,7 @@ from geometry_msgs.msg import Point32, PolygonStamped
 
 from tycho_common.checks import StampCheck
 from tycho_common.odometry import tag_poses_message
-from tycho_fusion.intake import CameraViews, frame_measurements, joined
+from tycho_fusion.intake import CameraViews, InconsistentCameras, frame_measurements, joined
 
 COVARIANCE = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
 STAMPS = StampCheck(max_future=0.1, max_age=5.0)
@@ -78,3 +78,22 @@ def test_a_frame_holds_one_pose_per_tag_and_a_bounded_number_of_poses():
     frame, problems = frame_measurements(0, far, 100.0, STAMPS, views, 'x')
     assert len(frame.tag_ids) == 0 and len(problems) == 1
     assert 'tag 0, 1, 2, 3, 4 and 35 more outside' in problems[0].text
+
+
+def test_cameras_the_consistency_monitor_has_in_error_are_left_out_until_they_agree():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    cameras = InconsistentCameras(['camera_0', 'camera_1'])
+
+    def array(*statuses):
+        return DiagnosticArray(status=[DiagnosticStatus(name=name, hardware_id=hw, level=level, message=text)
+                                       for name, hw, level, text in statuses])
+    bumped = ('consistency: consistency', 'camera_1', 2, 'up to 14.0 mm off the other cameras')
+    assert cameras.update(array(bumped, ('camera_1/tracker: tracker', 'camera_1', 2, 'no images'),
+                                ('consistency: consistency', 'camera_9', 2, 'not ours'))) == [
+        ('camera_1', True, 'up to 14.0 mm off the other cameras')]
+    assert cameras.left_out('camera_1') and not cameras.left_out('camera_0')
+    assert cameras.update(array(bumped)) == []
+    # A tracker's ERROR is not the monitor's; WARN (a few millimetres) still counts.
+    assert cameras.update(array(('/consistency: consistency', 'camera_1', 1, 'up to 3.0 mm off'))) == [
+        ('camera_1', False, 'up to 3.0 mm off')]
+    assert not cameras.left_out('camera_1')

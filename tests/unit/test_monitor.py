@@ -64,10 +64,13 @@ def test_the_status_table_lists_each_camera_and_the_robots():
         status('camera_0/tracker: tracker', 'camera_0', 0, 'tracking', **{'images (Hz)': '15.0'}),
         status('camera_2/tracker: tracker', 'camera_2', 2, 'no images', **{'images (Hz)': '0.0'}),
         status('camera_0/transformer: transformer', 'camera_0', 0, 'ok', **{'poses per frame': '12.0'}),
+        status('consistency: consistency', 'camera_0', 1, 'up to 8.7 mm off the other cameras',
+               **{'largest (mm)': '8.70'}),
         status('fusion: fusion', 'fusion', 1, '2 tags stale', tracked='18', stale='2', **{'stale tags': '4, 9'})]), 100.0)
     lines = status_lines(board, ['camera_0', 'camera_1', 'camera_2'], 101.0)
     assert lines[2].startswith('camera_0  OK     images  15.0 Hz') and 'transformer OK    poses 12.0' in lines[2]
-    assert lines[3].startswith('camera_1  NONE')
+    assert lines[2].endswith('| consistency WARN  8.70 mm')
+    assert lines[3].startswith('camera_1  NONE') and 'consistency' not in lines[3]
     assert lines[4].startswith('camera_2  ERROR') and 'no images' in lines[4]
     assert lines[5].startswith('robots    WARN   18 tracked, 2 stale (4, 9)')
     assert status_lines(board, ['camera_0'], 110.0)[2].startswith('camera_0  SILENT')

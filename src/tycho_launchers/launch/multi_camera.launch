@@ -90,6 +90,11 @@
       <param name="arena" value="$(arg arena)"/>
     </node>
 
+    <!-- Whether the cameras still agree with each other (a bumped camera is WARN within seconds). -->
+    <node pkg="tycho_monitor" type="consistency" name="consistency" output="screen" clear_params="true">
+      <param name="arena" value="$(arg arena)"/>
+    </node>
+
     <include if="$(arg record)" file="$(find tycho_launchers)/launch/recorder.launch">
       <arg name="output_dir" value="$(arg record_dir)"/>
       <arg name="video" value="$(arg record_video)"/>

@@ -94,4 +94,7 @@ def start_diagnostics(rospy, hardware_id, task, fill, problems, period):
 IMAGES, PROCESSED, DROPPED, MARKERS, LATENCY = 'images (Hz)', 'processed (Hz)', 'dropped (Hz)', 'markers per frame', \
     'latency (ms)'
 FRAMES, POSES, HELD, REFUSED = 'frames (Hz)', 'poses per frame', 'held back (per s)', 'refused (per s)'
+OFFSET, ROTATION, SCALE, LARGEST, COMPARED = 'offset x, y (mm)', 'rotation (deg)', 'scale (%)', 'largest (mm)', \
+    'compared with'
+LEFT_OUT = 'cameras left out'
 TRACKED, STALE, STALE_TAGS, REJECTED, OUTPUT = 'tracked', 'stale', 'stale tags', 'rejected (per s)', 'output (Hz)'

@@ -85,3 +85,36 @@ def joined(measurements):
     """One Measurements of several."""
     return Measurements(*[np.concatenate(parts) if not isinstance(parts[0], list) else sum(parts, [])
                           for parts in zip(*measurements)])
+
+
+class InconsistentCameras(object):
+    """The cameras that the consistency monitor (tycho_monitor's consistency node) has in ERROR on
+    /diagnostics: poses off the other cameras' by centimetres. Their frames are left out until they
+    agree again."""
+
+    def __init__(self, cameras):
+        self.cameras = set(cameras)
+        self.out = {}      # camera → the monitor's message
+
+    def update(self, array):
+        """[(camera, left out now, the monitor's message)] of the cameras whose state this
+        DiagnosticArray changes."""
+        changes = []
+        for status in array.status:
+            node = status.name.split(':', 1)[0].strip('/').split('/')[-1]
+            if node != 'consistency' or status.hardware_id not in self.cameras:
+                continue
+            level = ord(status.level) if isinstance(status.level, bytes) else int(status.level)
+            camera, error = status.hardware_id, level == 2
+            if error and camera not in self.out:
+                changes.append((camera, True, status.message))
+            elif not error and camera in self.out:
+                changes.append((camera, False, status.message))
+            if error:
+                self.out[camera] = status.message
+            else:
+                self.out.pop(camera, None)
+        return changes
+
+    def left_out(self, camera):
+        return camera in self.out

@@ -1,8 +1,8 @@
 """The terminal status view: one line per camera and one for the robots, from /diagnostics."""
 import time
 
-from tycho_common.health import (DROPPED, FRAMES, IMAGES, LATENCY, LEVEL_NAMES, MARKERS, OUTPUT, POSES, PROCESSED,
-                                 REJECTED, STALE, STALE_TAGS, TRACKED)
+from tycho_common.health import (DROPPED, FRAMES, IMAGES, LARGEST, LATENCY, LEVEL_NAMES, MARKERS, OUTPUT, POSES,
+                                 PROCESSED, REJECTED, STALE, STALE_TAGS, TRACKED)
 
 STALE_AFTER = 3.0   # s: a status older than this shows as silent (its node stopped publishing)
 
@@ -56,6 +56,9 @@ def status_lines(board, cameras, now):
                 _value(tracker, DROPPED), _value(tracker, MARKERS), _value(tracker, LATENCY), tracker.message)
         right = ('| transformer %s poses %4s' % (_level(transformer, t_when, now), _value(transformer, POSES))
                  if transformer is not None else '| transformer NONE')
+        c_when, consistency = board.find('/consistency', camera)
+        if consistency is not None:
+            right += '  | consistency %s %s mm' % (_level(consistency, c_when, now), _value(consistency, LARGEST))
         lines.append(left + '  ' + right)
     when, fusion = board.find('/fusion')
     if fusion is None:

@@ -90,8 +90,13 @@ def fit_board(centres, grid_dim=GRID_DIM):
     """Calibration of one view of the board ({tag id: x-negated centre}); non-finite values for a
     degenerate view (all centres at one point)."""
     ideal = board_tag_positions(grid_dim)
-    p = np.array([ideal[i] for i in CALIBRATION_TAG_IDS])
-    q = np.array([centres[i] for i in CALIBRATION_TAG_IDS])
+    return fit_similarity(np.array([ideal[i] for i in CALIBRATION_TAG_IDS]),
+                          np.array([centres[i] for i in CALIBRATION_TAG_IDS]))
+
+
+def fit_similarity(p, q):
+    """The Calibration (the original's similarity) that best maps x-negated image points q (n, 2) to
+    arena points p (n, 2), by least squares; non-finite values when the q are all one point."""
     p_mean, q_mean = p.mean(axis=0), q.mean(axis=0)
     pc, qc = p - p_mean, q - q_mean
     angle = math.atan2(np.sum(pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0]), np.sum(pc * qc))
@@ -340,12 +345,14 @@ def pose_summary(fit):
                                           fit.placements_px, fit.placements, fit.view_error_mm)))
 
 
-def calibration_yaml(calibration, residual_m, frames, pose=None):
+def calibration_yaml(calibration, residual_m, frames, pose=None, origin=None):
     """The calibration file's text: the four keys of the original, and with a PoseFit the camera's
-    pose (camera_pose: tycho_common.camera_model.CameraModel.to_values, and the fit's figures)."""
-    header = ('# Tycho transformer calibration, %s: %d frames of the board, fit residual %.2f mm.\n'
-              '# Written by tycho_transformer calibrator (roslaunch tycho_launchers transformer_calibration.launch).\n'
-              % (time.strftime('%Y-%m-%d %H:%M:%S'), frames, residual_m * 1e3))
+    pose (camera_pose: tycho_common.camera_model.CameraModel.to_values, and the fit's figures).
+    `origin`: what the calibration came from and what wrote it (default: the board's calibrator)."""
+    if origin is None:
+        origin = ('%d frames of the board, fit residual %.2f mm.\n# Written by tycho_transformer calibrator '
+                  '(roslaunch tycho_launchers transformer_calibration.launch).' % (frames, residual_m * 1e3))
+    header = '# Tycho transformer calibration, %s: %s\n' % (time.strftime('%Y-%m-%d %H:%M:%S'), origin)
     doc = dict(calibration._asdict())
     if pose is not None:
         header += ('# camera_pose: the camera\'s optical frame in the arena frame (the transformer projects through it);\n'

@@ -71,7 +71,7 @@ class _Problem(object):
 
     def residuals(self, camera, poses):
         reference = (self.project(camera, self.reference_points) - self.reference_pixels).reshape(-1)
-        placed = (self.project(camera, self.on_plane(poses)) - self.placements).reshape(len(poses), -1)
+        placed = (self.project(camera, self.on_plane(poses)) - self.placements).reshape(len(poses), 2 * len(self.local))
         return reference, placed
 
     def initial_poses(self, camera):

@@ -1,0 +1,76 @@
+"""Recalibrating a camera from the tags other cameras place (tycho_transformer.recalibration): the
+pairing of its markers with the others' poses, the fitted pose, and the refusals."""
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from tycho_common.camera_model import CameraModel
+from tycho_transformer.recalibration import (RECALIBRATION_DEFAULTS, ControlPoints, RecalibrationError, control_points,
+                                             others_at, recalibrate)
+from tycho_transformer.transform import arena_from_pixels
+
+MATRIX = np.array([[1201.6, 0, 812.4], [0, 1201.6, 607.9], [0, 0, 1]])
+SIZE = (1620, 1220)
+TAG_HEIGHT = 0.14
+
+
+def camera(centre=(0.75, 0.02, 2.52), tilt=(0.02, -0.015, 0.3)):
+    """A camera looking down over `centre`, tilted by small rotations (rad) about x, y and turned about z."""
+    down = np.diag([1.0, -1.0, -1.0])
+    rotation = cv2.Rodrigues(np.array(tilt, float))[0] @ down
+    return CameraModel(MATRIX, rotation, -rotation @ np.asarray(centre), SIZE, TAG_HEIGHT)
+
+
+def gcps(model, count=1500, noise=0.3e-3, seed=0, where=None):
+    """ControlPoints of tags spread over `model`'s view (or within `where` px of the image's top-left
+    corner), the other cameras' poses off by `noise` (m)."""
+    rng = np.random.default_rng(seed)
+    limit = SIZE if where is None else (where, where)
+    pixels = rng.uniform((20, 20), (limit[0] - 20, limit[1] - 20), size=(count, 2))
+    points = model.arena_from_pixels(pixels) + rng.normal(0, noise, (count, 2))
+    return ControlPoints(points, pixels, rng.integers(0, 20, count))
+
+
+def test_the_pose_is_found_from_the_other_cameras_tags():
+    truth = camera()
+    points = gcps(truth)
+    points.points[:15] += 0.03                        # a few misread tags, 3 cm off
+    fit, similarity, used = recalibrate(MATRIX, SIZE, TAG_HEIGHT, points)
+    assert np.linalg.norm(fit.model.centre - truth.centre) < 2e-3
+    turn = cv2.Rodrigues(fit.model.rotation @ truth.rotation.T)[0]
+    assert math.degrees(np.linalg.norm(turn)) < 0.02
+    assert used <= len(points.points) - 15 and fit.reference_mm < 0.5
+    # The original's similarity fits the same points to millimetres (exact only straight down; this one tilts 1.4°).
+    assert np.percentile(np.hypot(*(arena_from_pixels(points.pixels, similarity) - points.points).T), 50) < 10e-3
+
+
+def test_too_few_tags_or_points_one_corner_or_disagreeing_cameras_are_refused():
+    truth = camera()
+    with pytest.raises(RecalibrationError, match='overlaps no other camera'):
+        recalibrate(MATRIX, SIZE, TAG_HEIGHT, ControlPoints(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, int)))
+    few = gcps(truth)
+    few = few._replace(ids=few.ids % 3)
+    with pytest.raises(RecalibrationError, match='1500 poses of 3 tags .* 300 poses of 8 tags needed'):
+        recalibrate(MATRIX, SIZE, TAG_HEIGHT, few)
+    with pytest.raises(RecalibrationError, match='cover 1 of the 4 × 3 cells .* 8 needed'):
+        recalibrate(MATRIX, SIZE, TAG_HEIGHT, gcps(truth, where=350))
+    with pytest.raises(RecalibrationError, match='residual of .* mm RMS'):
+        recalibrate(MATRIX, SIZE, TAG_HEIGHT, gcps(truth, noise=4e-3))
+    assert RECALIBRATION_DEFAULTS.min_tags == 8
+
+
+def test_markers_are_paired_with_the_other_cameras_poses_at_their_time():
+    # Tag 3 moves along x at 0.1 m/s; camera a sees it at t = 0 and 1/15 s, camera b at the same times
+    # 1 mm off, camera c 30 ms later (interpolated).
+    def frames(offset, shift=0.0):
+        return [(t + shift, {3: (0.1 * (t + shift) + offset, 0.5)}) for t in (0.0, 1 / 15.0, 2 / 15.0)]
+    others = {'b': frames(0.001), 'c': frames(0.0, 0.03)}
+    assert list(others_at(0.05, others['c'])) == [3] and others_at(0.05, others['c'])[3] == pytest.approx((0.005, 0.5))
+    assert others_at(0.5, others['c']) == {} and others_at(0.0, others['c']) == {}
+    own = [(1 / 15.0, {3: (100.0, 200.0), 9: (300.0, 400.0)}), (0.2, {3: (101.0, 200.0)})]
+    found = control_points(own, others)
+    assert found.ids.tolist() == [3]                  # tag 9: no other camera saw it; t = 0.2: past b's frames
+    assert found.points[0] == pytest.approx((0.1 / 15.0 + 0.0005, 0.5))    # the median of b and c
+    assert found.pixels.tolist() == [[100.0, 200.0]]

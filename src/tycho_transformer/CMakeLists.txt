@@ -5,7 +5,7 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
 
-catkin_install_python(PROGRAMS nodes/transformer nodes/calibrator nodes/supervisor
+catkin_install_python(PROGRAMS nodes/transformer nodes/calibrator nodes/recalibrator nodes/supervisor
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,12 +1,20 @@
 """A camera bumped during the run (the simulator's camera_bumps): from then on it films from where it
-was moved to, its poses through the old calibration off by just that, and the consistency monitor
-says so within seconds, with the offset and rotation, while the other cameras stay OK."""
+was moved to, its poses through the old calibration off by just that; the consistency monitor says so
+within seconds, with the offset and rotation, while the other cameras stay OK; recalibration.launch
+then finds its new pose from the tags the other cameras place, and its poses are right again."""
 import math
+import os
+import shutil
+import time
+
+import cv2
+import yaml
 
 import numpy as np
 import pytest
 
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
+from tycho_common.camera_model import rotation_of
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_monitor.consistency import fit_pair
 from tycho_sim.evaluation import truth_by_stamp
@@ -17,6 +25,8 @@ ROBOTS = 20
 BUMP_AT, SHIFT, YAW = 20.0, (0.005, -0.002, 0.0), math.radians(0.3)
 END = BUMP_AT + 10.0
 ALARM_WITHIN = 5.0         # s
+COLLECT = 60.0             # s of moving robots for the recalibration
+P95 = 0.7e-3               # camera 1's per-camera p95 after it (m)
 
 
 def poses_and_truths(recorded, camera, since, until):
@@ -46,7 +56,13 @@ def consistency(msg):
                                        for s in msg.status if s.name.split(':')[0].endswith('consistency')]
 
 
-def test_a_bumped_camera_is_noticed_with_its_offset(ros, launch, calibration_dir):
+def camera_pose(path):
+    with open(path) as stream:
+        pose = yaml.safe_load(stream)['camera_pose']
+    return np.array(pose['position']), np.array(pose['orientation'])
+
+
+def test_a_bumped_camera_is_noticed_and_recalibrated_from_the_robots(ros, launch, calibration_dir, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PolygonStamped
     from nav_msgs.msg import Odometry
@@ -57,11 +73,28 @@ def test_a_bumped_camera_is_noticed_with_its_offset(ros, launch, calibration_dir
     recorder = TopicRecorder(ros, topics)
     statuses = TopicRecorder(ros, {'/diagnostics': DiagnosticArray}, keep=consistency)
     clock = SimClock(ros)
+    calibrations = str(tmp_path / 'calibration')     # the recalibration rewrites camera 1's file
+    shutil.copytree(calibration_dir, calibrations)
+    path = os.path.join(calibrations, 'camera_1_transformer.yaml')
     launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=ROBOTS,
-                 calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, use_sim_time='true', real_time_factor=0.5,
+                 calibration_dir=calibrations, arena_origin=ORIGIN_ARG, use_sim_time='true', real_time_factor=0.5,
                  camera_bumps='[[1,%g,%g,%g,%g,%g,0,0,0]]' % ((BUMP_AT,) + SHIFT + (YAW,)))
     try:
         clock.wait_until(END, timeout=END / 0.5 * 4 + 60)
+        recalibration = launch.start('tycho_launchers', 'recalibration.launch', camera='camera_1',
+                                     calibration_dir=calibrations, duration=COLLECT)
+        deadline = time.time() + COLLECT / 0.5 * 4 + 60
+        while recalibration.poll() is None and time.time() < deadline:
+            time.sleep(0.5)
+        with open(recalibration.log_path) as stream:
+            log = stream.read()
+        assert recalibration.returncode == 0, log[-3000:]
+        backups = [n for n in os.listdir(calibrations) if n.startswith('camera_1_transformer.yaml.')
+                   and n.endswith('.bak')]
+        assert len(backups) == 1, os.listdir(calibrations)
+        # The transformer reloads the file within a second; then camera 1's poses are measured again.
+        refitted = clock.now() + 2.0
+        clock.wait_until(refitted + 10.0, timeout=12.0 / 0.5 * 4 + 30)
     finally:
         clock.stop()
     recorded, reports = recorder.stop(), statuses.stop()['/diagnostics']
@@ -96,7 +129,7 @@ def test_a_bumped_camera_is_noticed_with_its_offset(ros, launch, calibration_dir
     for camera in ('camera_0', 'camera_2'):
         assert levels[camera] and all(level == 0 for _, level, _ in levels[camera]), levels[camera]
     alarm = min(t for t, level, _ in levels['camera_1'] if level >= 1 and t >= BUMP_AT)
-    t, level, values = levels['camera_1'][-1]
+    t, level, values = [entry for entry in levels['camera_1'] if entry[0] < END][-1]
     offset = np.array([float(v) for v in values['offset x, y (mm)'].split(',')]) * 1e-3
     rotation = math.radians(float(values['rotation (deg)']))
     print('camera_1 bumped at %.1f s: WARN at %.1f s; estimated offset %s mm, rotation %.3f°, up to %s mm over its view'
@@ -104,3 +137,17 @@ def test_a_bumped_camera_is_noticed_with_its_offset(ros, launch, calibration_dir
     assert alarm - BUMP_AT <= ALARM_WITHIN and level == 1
     assert np.linalg.norm(offset - changes['camera_1'][0]) < 1e-3
     assert abs(math.degrees(rotation - changes['camera_1'][1])) < 0.05
+
+    # The recalibration: the new pose is where the bump put the camera, as the old calibration saw it
+    # before (moved by d in the arena frame, turned by the yaw), and camera 1's poses are right again.
+    (old_centre, old_turn), (new_centre, new_turn) = camera_pose(os.path.join(calibrations, backups[0])), camera_pose(path)
+    moved = np.array([c * SHIFT[0] - s * SHIFT[1], s * SHIFT[0] + c * SHIFT[1]])
+    turned = math.degrees(np.linalg.norm(cv2.Rodrigues(rotation_of(new_turn) @ rotation_of(old_turn).T)[0]))
+    where, off = poses_and_truths(recorded, 'camera_1', refitted, 1e9)
+    errors = np.hypot(off[:, 0], off[:, 1])
+    print('camera_1 recalibrated from the robots: moved %s mm, turned %.3f°; its poses since: p95 %.2f mm over %d'
+          % (np.round((new_centre - old_centre) * 1e3, 2), turned, np.percentile(errors, 95) * 1e3, len(errors)))
+    assert np.linalg.norm((new_centre - old_centre)[:2] - moved) < 2e-3
+    assert abs(turned - 0.3) < 0.05
+    assert len(errors) > 500 and np.percentile(errors, 95) <= P95
+    assert [level for t, level, _ in levels['camera_1']][-1] == 0

@@ -48,6 +48,7 @@ LAUNCH_CONFIGURATIONS = [
     ('transformer_calibration.launch', ['camera:=sim']),
     ('cropper_calibration.launch', ['camera:=sim']),
     ('aruco_record.launch', []),
+    ('recalibration.launch', ['camera:=camera_1']),
     ('sim_arena.launch', ['scenario:=checkerboard', 'checkerboard_camera:=camera_0', 'camera_info_dir:=/tmp/c']),
 ]
 

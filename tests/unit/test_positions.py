@@ -72,6 +72,10 @@ def test_corners_that_are_not_numbers_or_not_a_marker_are_dropped():
     frame = PositionsFrame(1, 0, np.array([1, 2, 3, 4]), corners)
     kept, problems = usable_markers(frame, 100, 100)
     assert kept.ids.tolist() == [3]
+    # At the image's edge: dropped for poses, kept where any marker inside the image will do.
+    edge = PositionsFrame(1, 0, np.array([5]), np.array([[[1.0, 10.0], [21.0, 10.0], [21.0, 30.0], [1.0, 30.0]]]))
+    assert usable_markers(edge, 100, 100)[0].ids.tolist() == []
+    assert usable_markers(edge, 100, 100, edge_margin=0.0)[0].ids.tolist() == [5]
     assert [p.kind for p in problems] == ['corners not finite', 'corners not finite', 'degenerate marker']
 
 

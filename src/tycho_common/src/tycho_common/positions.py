@@ -107,22 +107,24 @@ def frame_of_message(message):
 MIN_MARKER_AREA = 9.0    # px²: a 3 × 3 px square; the arena's markers are 16–20 px wide
 # A marker's edges are found against the tag's white margin (1/8 of the marker's side) around it: a
 # marker cut by the image's edge is still detected, its corners on the edge rather than where they
-# are (2 px, 4 mm, off on the simulated arena). Its corners must lie this fraction of its side inside
-# the image (and MIN_EDGE_MARGIN px at least).
+# are (2 px, 4 mm, off on the simulated arena). For poses, its corners must lie this fraction of its
+# side inside the image (and MIN_EDGE_MARGIN px at least).
 EDGE_MARGIN = 0.2
 MIN_EDGE_MARGIN = 2.0    # px
 
 
-def usable_markers(frame, width, height):
+def usable_markers(frame, width, height, edge_margin=EDGE_MARGIN):
     """(the frame with its usable markers only, [Problem] for the others) of a decoded frame from an
-    image `width` × `height` px: a marker is usable when its corners lie inside the image by its
-    EDGE_MARGIN and form a convex quadrilateral of at least MIN_MARKER_AREA px², turning the way OpenCV
-    orders corners (TL, TR, BR, BL: clockwise on the image)."""
+    image `width` × `height` px: a marker is usable when its corners lie inside the image by
+    `edge_margin` of its side (MIN_EDGE_MARGIN px at least; 0: anywhere inside) and form a convex
+    quadrilateral of at least MIN_MARKER_AREA px², turning the way OpenCV orders corners (TL, TR, BR,
+    BL: clockwise on the image)."""
     finite = np.isfinite(frame.corners).all(axis=(1, 2))
     corners = np.where(finite[:, None, None], frame.corners, 0.0)     # those are dropped: no NaN arithmetic
     x, y = corners[..., 0], corners[..., 1]
     edges = np.roll(corners, -1, axis=1) - corners
-    margin = np.maximum(MIN_EDGE_MARGIN, EDGE_MARGIN * np.hypot(edges[..., 0], edges[..., 1]).mean(axis=1))
+    margin = np.maximum(MIN_EDGE_MARGIN, edge_margin * np.hypot(edges[..., 0], edges[..., 1]).mean(axis=1)) \
+        if edge_margin > 0 else np.zeros(len(corners))
     inside = finite & ((x >= margin[:, None]) & (x <= width - margin[:, None]) &
                        (y >= margin[:, None]) & (y <= height - margin[:, None])).all(axis=1)
     turns = edges[..., 0] * np.roll(edges, -1, axis=1)[..., 1] - edges[..., 1] * np.roll(edges, -1, axis=1)[..., 0]
@@ -133,9 +135,9 @@ def usable_markers(frame, width, height):
         problems.append(Problem('corners not finite', 'tag %d: a corner is not a finite number; marker dropped'
                                 % frame.ids[k]))
     for k in np.flatnonzero(finite & ~inside):
-        problems.append(Problem('corners at the image edge', 'tag %d: a corner outside the %d x %d image or within '
-                                '%.1f px of its edge (the marker may be cut off); marker dropped'
-                                % (frame.ids[k], width, height, margin[k])))
+        near = ' or within %.1f px of its edge (the marker may be cut off)' % margin[k] if margin[k] else ''
+        problems.append(Problem('corners at the image edge', 'tag %d: a corner outside the %d x %d image%s; marker '
+                                'dropped' % (frame.ids[k], width, height, near)))
     for k in np.flatnonzero(inside & ~square):
         problems.append(Problem('degenerate marker', 'tag %d: corners are not a convex marker of at least %g px² '
                                 'in OpenCV\'s order (area %.1f px²); marker dropped' % (frame.ids[k], MIN_MARKER_AREA,

@@ -53,10 +53,11 @@ def test_a_bumped_camera_carries_the_whole_disagreement():
     assert math.degrees(moved.rotation) == pytest.approx(0.3, abs=0.01)
     for camera in ('camera_0', 'camera_2'):
         assert np.hypot(*result[camera].offset) < 0.2e-3 and abs(math.degrees(result[camera].rotation)) < 0.01
-    # Over its view the rotation adds to the offset: 0.3° at 1 m is 5.2 mm.
+    # Away from its centre the rotation adds to the offset: 0.3° at 1 m is 5.2 mm.
     (cx, cy), (hx, hy) = CENTRES['camera_1'], HALF['camera_1']
     outline = [(cx - hx, cy - hy), (cx + hx, cy - hy), (cx + hx, cy + hy), (cx - hx, cy + hy)]
     assert 0.008 < worst_displacement(moved, outline) < 0.011
+    assert worst_displacement(moved, [CENTRES['camera_1']]) == pytest.approx(math.hypot(*bump[0]), abs=0.1e-3)
 
 
 def test_a_camera_whose_height_is_off_shows_as_a_scale():

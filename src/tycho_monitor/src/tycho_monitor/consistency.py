@@ -31,7 +31,8 @@ Frame = collections.namedtuple('Frame', 'stamp tags')     # tags: {id: (x, y)}
 # too close together to tell them.
 PairFit = collections.namedtuple('PairFit', 'first second count centre offset rotation scale scatter')
 # A camera's own error: its poses are off by offset (m, at `centre`, the centre of its view), rotated by
-# `rotation` (rad) and scaled by `scale` about it; `worst` (m): the largest displacement over its view.
+# `rotation` (rad) and scaled by `scale` about it; `worst` (m): the largest displacement where it was
+# compared.
 CameraError = collections.namedtuple('CameraError', 'camera centre offset rotation scale worst pairs')
 
 
@@ -219,9 +220,9 @@ def _solve_group(group, fits, centres):
             for k, camera in enumerate(group)}
 
 
-def worst_displacement(error, outline):
-    """The largest displacement (m) the CameraError gives a pose over the view `outline` (k, 2)."""
-    local = np.asarray(outline, float) - np.asarray(error.centre)
+def worst_displacement(error, points):
+    """The largest displacement (m) the CameraError gives a pose at `points` (k, 2)."""
+    local = np.asarray(points, float).reshape(-1, 2) - np.asarray(error.centre)
     moved = error.offset + error.rotation * _perpendicular(local) + error.scale * local
     return float(max(np.hypot(moved[:, 0], moved[:, 1]).max(), math.hypot(*error.offset)))
 
@@ -273,12 +274,17 @@ class ConsistencyMonitor(object):
         return fits
 
     def estimate(self):
-        """(pair fits, {camera: CameraError with its worst displacement, or None}) of the cameras whose
-        view is known; None for a camera no fitted pair compares."""
+        """(pair fits, {camera: CameraError or None}) of the cameras whose view is known; None for a
+        camera no fitted pair compares. A CameraError's `worst` is its largest displacement where the
+        camera sees tags that another camera sees too (its view's corners may lie off the arena)."""
         fits = self.fits()
         centres = {camera: tuple(self.views[camera].mean(axis=0)) for camera in self.cameras if camera in self.views}
         fits = [f for f in fits if f.first in centres and f.second in centres]
         errors = solve_cameras(fits, centres)
-        return fits, {camera: (error._replace(worst=worst_displacement(error, self.views[camera]))
-                               if error is not None else None)
-                      for camera, error in errors.items()}
+        result = {}
+        for camera, error in errors.items():
+            if error is not None:
+                shared = [self.pairs[f.first, f.second].arrays()[0] for f in fits if camera in (f.first, f.second)]
+                error = error._replace(worst=worst_displacement(error, np.concatenate(shared)))
+            result[camera] = error
+        return fits, result

@@ -471,6 +471,8 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
     ghosts = sum(1 for j in range(ROBOTS, 50) if recorded['/epuck_%d/odometry/filtered' % j])
     lines = log_lines(process.log_path, log_start)
     assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
+    # Eight nodes read the attacked topics: the three trackers and transformers, the fusion, the
+    # consistency monitor.
     assert len(lines) <= log_bound(wall_seconds, 8), '%d log lines' % len(lines)
     print('fused pipeline: %d hostile messages; worst error of a robot %.1f mm; %d IDs sent only by the attack '
           'were published for a while, none %g s later; %d log lines' % (sent, worst * 1e3, ghosts, FORGET_TIMEOUT,

@@ -150,3 +150,13 @@ def test_the_monitor_follows_frames_of_three_cameras():
     assert errors['camera_1'].worst > 0.007 and errors['camera_0'].worst < 1e-3
     monitor.reset()
     assert monitor.estimate()[0] == []
+
+
+def test_poses_that_are_not_finite_or_absurd_are_left_out():
+    monitor = ConsistencyMonitor(['a', 'b'], window=3.0, min_matches=1)
+    for camera in ('a', 'b'):
+        monitor.set_view(camera, [(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    monitor.add_frame('a', 1.0, {1: (0.1, 0.2), 2: (float('nan'), 0.0), 3: (1e300, 0.0)})
+    monitor.add_frame('b', 1.0, {1: (0.1, 0.2), 2: (0.0, 0.0), 3: (1e300, 0.0)})
+    fits, errors = monitor.estimate()
+    assert [f.count for f in fits] == [1] and all(np.isfinite(e.offset).all() for e in errors.values())

@@ -23,6 +23,7 @@ HUBER = 2.5              # residuals beyond this many robust standard deviations
 ITERATIONS = 6
 MAX_MATCHES = 20000      # per pair and window (3 s of 20 tags at 15 fps is under 1 000)
 MIN_SPREAD = 0.05        # m: rotation and scale need tags this far apart (their spread's standard deviation)
+MAX_COORDINATE = 100.0   # m: a pose farther from the arena's origin is no arena's
 
 Frame = collections.namedtuple('Frame', 'stamp tags')     # tags: {id: (x, y)}
 # A pair's fit: how camera `first`'s poses differ from camera `second`'s over the window: the offset
@@ -257,8 +258,9 @@ class ConsistencyMonitor(object):
         self.views[camera] = np.asarray(outline, float)
 
     def add_frame(self, camera, stamp, tags):
-        """tags: {id: (x, y)} of one image of `camera` (poses that are not finite are left out)."""
-        finite = {j: xy for j, xy in tags.items() if all(map(math.isfinite, xy))}
+        """tags: {id: (x, y)} of one image of `camera` (poses that are not finite or beyond
+        MAX_COORDINATE are left out)."""
+        finite = {j: xy for j, xy in tags.items() if all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in xy)}
         self.latest = max(self.latest, stamp)
         for first, second, points, differences in self.matcher.add(camera, Frame(stamp, finite)):
             window = self.pairs.setdefault((first, second), PairWindow(self.window))

@@ -81,10 +81,18 @@ def position(msg):
     return msg.header.stamp.to_sec(), msg.pose.pose.position.x, msg.pose.pose.position.y
 
 
+def usable_detections(msg):
+    """(stamp, [IDs]) of a MarkerCorners message's markers that the transformer takes (usable_markers)."""
+    from tycho_common.positions import frame_of_message, usable_markers
+    frame, size = frame_of_message(msg)
+    return msg.header.stamp.to_sec(), usable_markers(frame, *size)[0].ids.tolist()
+
+
 def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, **args):
     """Runs multi_camera.launch camera:=sim fusion:=builtin with `args` for `seconds` of simulated time
     (the arena at `speed`); returns (truth {stamp: {id: (x, y)}}, camera poses {camera: {id: [(t, x, y)]}},
-    fused {id: [(t, x, y)]}, tracker detections {camera: [(t, [ids])]})."""
+    fused {id: [(t, x, y)]}, tracker detections {camera: [(t, [ids])]}: the IDs of the markers the
+    transformer can use, whole and clear of the image's edge)."""
     from nav_msgs.msg import Odometry
     from tycho_msgs.msg import MarkerCorners
     from tycho_common.probe import SimClock, TopicRecorder
@@ -93,7 +101,7 @@ def record_misread_run(ros, launch, calibration_dir, seconds, speed, robots=20, 
     odometry.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     poses = TopicRecorder(ros, odometry, keep=position)
     detections = TopicRecorder(ros, {'/camera_%d/tracker/marker_corners' % i: MarkerCorners for i in range(3)},
-                               keep=lambda m: (m.header.stamp.to_sec(), list(m.ids)))
+                               keep=usable_detections)
     clock = SimClock(ros)
     try:
         launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=robots,

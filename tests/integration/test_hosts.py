@@ -24,8 +24,10 @@ def node_host(ros, name):
 
 def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
     from nav_msgs.msg import Odometry
+    from tycho_msgs.msg import TagPoses
     truth = TopicRecorder(ros, {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)})
     fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
+    camera_2 = TopicRecorder(ros, {'/camera_2/tag_poses': TagPoses}, keep=lambda m: m.header.stamp.to_sec())
     clock = SimClock(ros)
     common = dict(camera='sim', calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG)
     started = time.time()
@@ -39,6 +41,9 @@ def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
         host = second.start('tycho_launchers', 'multi_camera.launch', only_cameras='true', cameras='camera_2', **common)
         fused.wait_for_all(180)
         print('every robot fused %.0f s after the launches started' % (time.time() - started))
+        # Cameras 0 and 1 may see every robot before camera 2's pipeline is up: wait for its poses
+        # (until then the master may still hold a node of that name from an earlier launch).
+        camera_2.wait_for_all(120)
         assert node_host(ros, '/camera_2/tracker') == '127.0.0.2', host.log_path
         assert node_host(ros, '/camera_2/transformer') == '127.0.0.2'
         assert node_host(ros, '/camera_0/tracker') == '127.0.0.1'
@@ -46,6 +51,7 @@ def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
         start = clock.now()
         clock.wait_until(start + 20.0, timeout=20.0 / 0.5 * 4 + 30)
         recorded = dict(truth.stop(), **fused.stop())
+        camera_2.stop()
     finally:
         clock.stop()
         second.stop_all()

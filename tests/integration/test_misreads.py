@@ -33,8 +33,8 @@ def check(truth, cameras, fused, raw, label):
     assert [(t.ghosts, t.far) for t in tallies.values()] == [(0, 0)] * 3
     assert (fused_ghosts, fused_far) == (0, 0)
     # Published from its second detection: the next frame, or the one after when the detector missed one.
-    # (Counted from the tracker's first detection: a tag entering at the image border is detected with
-    # a corner still outside the image, which the transformer drops, so a few take longer.)
+    # (Counted from the tracker's first detection of the whole marker clear of the image's edge: nearer
+    # the edge the transformer drops it, a tag standing there for as long as it stays.)
     assert delays and np.median(delays) == 1 and np.mean(np.array(delays) <= 2) >= 0.85
 
 

@@ -1,5 +1,5 @@
 """Camera pipelines on another host: camera_2's pipeline in a roslaunch of its own with its own
-address (ROS_IP 127.0.0.2), against the master of the main launch (the simulator, the fusion and the
+address (127.0.0.2), against the master of the main launch (the simulator, the fusion and the
 pipelines of cameras 0 and 1); the fused poses are as accurate as in one launch."""
 import time
 
@@ -7,12 +7,15 @@ import pytest
 
 from conftest import ORIGIN_ARG
 from tycho_common.probe import SimClock, TopicRecorder
-from tycho_common.processes import Launches
 from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
 RMSE = 0.7e-3     # test_fusion.py's bound on the realistic chain in one launch
+# The second host's address. Not as ROS_IP: a roscpp node (image_proc) whose ROS_IP is a loopback
+# address listens on 127.0.0.1 alone, whatever it advertises, and 127.0.0.2 would refuse its
+# subscribers; given as ROS_HOSTNAME it listens on every interface.
+SECOND_HOST = {'ROS_IP': None, 'ROS_HOSTNAME': '127.0.0.2'}
 
 
 def node_host(ros, name):
@@ -33,16 +36,15 @@ def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
     started = time.time()
     launch.start('tycho_launchers', 'multi_camera.launch', fusion='builtin', robot_count=ROBOTS,
                  last_tag=ROBOTS - 1, use_sim_time='true', real_time_factor=0.5, cameras='camera_0,camera_1', **common)
-    second = Launches(dict(launch.env, ROS_IP='127.0.0.2'), launch.log_dir)
     try:
         # The main host first: a node takes its clock from /use_sim_time as it starts, and the
         # simulator's launch sets that before /clock ticks.
         clock.wait_until(0.1, timeout=120)
-        host = second.start('tycho_launchers', 'multi_camera.launch', only_cameras='true', cameras='camera_2', **common)
+        host = launch.start('tycho_launchers', 'multi_camera.launch', extra_env=SECOND_HOST,
+                            only_cameras='true', cameras='camera_2', **common)
         fused.wait_for_all(180)
         print('every robot fused %.0f s after the launches started' % (time.time() - started))
-        # Cameras 0 and 1 may see every robot before camera 2's pipeline is up: wait for its poses
-        # (until then the master may still hold a node of that name from an earlier launch).
+        # Cameras 0 and 1 may see every robot before camera 2's pipeline is up: wait for its poses.
         camera_2.wait_for_all(120)
         assert node_host(ros, '/camera_2/tracker') == '127.0.0.2', host.log_path
         assert node_host(ros, '/camera_2/transformer') == '127.0.0.2'
@@ -54,7 +56,6 @@ def test_a_camera_pipeline_on_a_second_host(ros, launch, calibration_dir):
         camera_2.stop()
     finally:
         clock.stop()
-        second.stop_all()
     positions = []
     for j in range(ROBOTS):
         errors = [e for e in fused_errors(recorded['/epuck_%d/odometry/filtered' % j],

@@ -60,14 +60,17 @@ class Launches(object):
     def __init__(self, env, log_dir):
         self.env, self.log_dir, self.processes = env, log_dir, []
 
-    def start(self, package, launch_file, **args):
+    def start(self, package, launch_file, extra_env=None, **args):
         """Starts `roslaunch package launch_file name:=value …` (package None: launch_file is a
-        path); returns the Popen, with `log_path` (its output)."""
+        path), its environment updated with `extra_env` (a value None removes the variable); returns
+        the Popen, with `log_path` (its output)."""
         target = [package, launch_file] if package else [launch_file]
         command = ['roslaunch', '--wait'] + target + ['%s:=%s' % kv for kv in args.items()]
         log = open(os.path.join(self.log_dir, '%s-%d-%d.log' % (os.path.basename(launch_file), len(self.processes),
                                                                int(time.time() * 1000))), 'w')
-        process = subprocess.Popen(command, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+        env = dict(self.env, **(extra_env or {}))
+        env = {name: value for name, value in env.items() if value is not None}
+        process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT,
                                    start_new_session=True)
         process.log_path = log.name
         self.processes.append((process, log))

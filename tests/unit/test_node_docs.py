@@ -15,6 +15,8 @@ NODES = sorted((package, os.path.join(directory, name))
                for directory in (os.path.join(SOURCES, package, 'nodes'), os.path.join(SOURCES, package, 'scripts'))
                if os.path.isdir(directory)
                for name in os.listdir(directory))
+#: Programs that are not nodes: their options are argparse's.
+COMMAND_LINE_TOOLS = {'aruco_analysis.py', 'export'}
 #: Parameters the nodes read that are documented under another name than their own.
 DETECTOR_FIELDS = '<DetectorParameters field>'
 
@@ -30,7 +32,7 @@ def declared_parameters(node):
 
 @pytest.mark.parametrize('package, node', NODES, ids=[os.path.basename(n) + '@' + p for p, n in NODES])
 def test_every_declared_parameter_is_in_the_readme(package, node):
-    if os.path.basename(node) == 'aruco_analysis.py':
+    if os.path.basename(node) in COMMAND_LINE_TOOLS:
         pytest.skip('a command-line tool: its options are argparse\'s (--help), not parameters')
     parameters = declared_parameters(node)
     assert parameters is not None, '%s --help lists no parameters' % node

@@ -11,6 +11,7 @@ import re
 import numpy as np
 
 from tycho_aruco.rates import CameraRecord
+from tycho_common.bags import RECORDER_STATE, bags_in, recorder_span
 
 FRAMES_TOPIC = re.compile(r'^/([^/]+)/tracker/positions_stamped$')
 DETECTION_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
@@ -22,17 +23,6 @@ bag, counted from when every topic was recorded), settled ({camera: s of its fra
 start}), confirmed (whether that moment is the Tycho recorder's confirmed start, recorded in the bag on
 its state topic, rather than estimated), recorder_problem (the recorder's reason when its bag holds its
 state but no confirmed start: it failed to start, or None)."""
-RECORDER_STATE = 'tycho_msgs/RecorderState'
-
-
-def recorder_span(states):
-    """(start, end) ns of the confirmed recording from the recorder's state messages [(stamp ns, state)]
-    in the bag: the first 'recording', and the first 'stopping' or 'error' after it; None if none."""
-    start = next((t for t, state in states if state == 'recording'), None)
-    if start is None:
-        return None
-    end = next((t for t, state in states if t >= start and state in ('stopping', 'error')), None)
-    return start, end if end is not None else 2 ** 62
 SUBSCRIPTION_GAP = 0.5e9   # ns: rosbag subscribes in one burst; a first pose after a longer gap is a tag
 #                            the transformer held back (e.g. at the image's edge), not a late subscription
 
@@ -61,23 +51,12 @@ class BagDirectoryError(ValueError):
 
 
 def bag_files(directory):
-    """(bag paths sorted by name, [(path, why skipped)]) of `directory`: files ending in `.bag`; a
-    `.bag.active` file (a recording not closed) is skipped and named; anything else (the analysis' own
-    PDF, PNG and CSV outputs included) is ignored."""
+    """(bag paths sorted by name, [(path, why skipped)]) of `directory` (tycho_common.bags.bags_in);
+    the analysis' own PDF, PNG and CSV outputs are ignored with every other file."""
     if not os.path.isdir(directory):
         raise BagDirectoryError('%s is not a directory: give the directory of the analysis bags (default '
                                 '../rosbags, relative to where you run it)' % directory)
-    bags, skipped = [], []
-    for name in sorted(os.listdir(directory)):
-        path = os.path.join(directory, name)
-        if not os.path.isfile(path):
-            continue
-        if name.endswith('.bag'):
-            bags.append(path)
-        elif name.endswith('.bag.active'):
-            skipped.append((path, 'still being recorded, or its recorder was killed: if nothing records it, '
-                                  'make a copy and `rosbag reindex` the copy'))
-    return bags, skipped
+    return bags_in(directory)
 
 
 def read_bag(path):

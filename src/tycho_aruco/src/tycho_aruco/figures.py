@@ -2,6 +2,8 @@
 PDF and PNG and closed."""
 import numpy as np
 
+from tycho_common.files import atomic_output
+
 PER_BAG_SIZE = (15, 4.8)       # in
 SUMMARY_SIZE = (18, 10)
 RATE_LIMITS = (-0.02, 1.02)    # the original's [0, 1] hid the boxes and points at 0 and 1 behind the frame
@@ -18,8 +20,10 @@ def save(figure, stem):
     """Writes `stem`.pdf and `stem`.png (no creation date in the PDF, so reruns give the same file);
     returns their paths."""
     paths = [stem + '.pdf', stem + '.png']
-    figure.savefig(paths[0], metadata={'CreationDate': None})
-    figure.savefig(paths[1], dpi=100)
+    with atomic_output(paths[0]) as temporary:
+        figure.savefig(temporary, format='pdf', metadata={'CreationDate': None})
+    with atomic_output(paths[1]) as temporary:
+        figure.savefig(temporary, format='png', dpi=100)
     _pyplot().close(figure)
     return paths
 

@@ -1,5 +1,6 @@
 """Each transformer puts its camera's pose from the calibration into tf2 (odom → camera_<i>, the optical
-frame), and follows a calibration file that changes while it runs — refusing one that does not read."""
+frame) and the calibration in force on its latched `calibration` topic, and follows a calibration file
+that changes while it runs — refusing one that does not read."""
 import os
 import shutil
 
@@ -11,6 +12,7 @@ from conftest import ORIGIN_ARG
 from ros_helpers import log_lines, wait_for, wait_for_log
 from tycho_common.camera_model import CameraModel
 from tycho_common.files import write_atomically
+from tycho_common.probe import TopicRecorder
 
 pytestmark = pytest.mark.integration
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
@@ -34,17 +36,23 @@ def same_pose(found, expected):
 
 def test_camera_frames_in_tf_follow_the_calibration_files(ros, launch, calibration_dir, tmp_path):
     import tf2_ros
+    from tycho_msgs.msg import CalibrationFile
     directory = str(tmp_path / 'calibration')
     shutil.copytree(calibration_dir, directory)
     files = {c: os.path.join(directory, '%s_transformer.yaml' % c) for c in CAMERAS}
     poses = {c: CameraModel.from_values(yaml.safe_load(open(files[c]))['camera_pose']).pose_in_arena() for c in CAMERAS}
     buffer = tf2_ros.Buffer()
     tf2_ros.TransformListener(buffer)
+    in_force = TopicRecorder(ros, {'/%s/calibration' % c: CalibrationFile for c in CAMERAS})
     process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=4,
                            calibration_dir=directory, arena_origin=ORIGIN_ARG)
     for camera in CAMERAS:
         wait_for(lambda: same_pose(looked_up(buffer, ros, camera), poses[camera]), 60, 'odom → %s in tf' % camera)
         wait_for_log(process.log_path, 'transformer /%s/: %s: the camera model' % (camera, files[camera]), 30)
+    in_force.wait_for_all(30)
+    for camera in CAMERAS:     # the transformer says which calibration it uses, on a latched topic
+        first = in_force.get('/%s/calibration' % camera)[0]
+        assert first.path == files[camera] and yaml.safe_load(first.yaml) == yaml.safe_load(open(files[camera]))
 
     # A new calibration of camera 1 (here: its camera 1 cm further along x): in tf without a restart.
     values = yaml.safe_load(open(files['camera_1']))
@@ -53,6 +61,8 @@ def test_camera_frames_in_tf_follow_the_calibration_files(ros, launch, calibrati
     moved = (poses['camera_1'][0] + (0.01, 0.0, 0.0), poses['camera_1'][1])
     wait_for(lambda: same_pose(looked_up(buffer, ros, 'camera_1'), moved), 30, 'the new pose of camera_1 in tf')
     wait_for_log(process.log_path, '%s changed; now the camera model' % files['camera_1'], 30)
+    wait_for(lambda: len(in_force.get('/camera_1/calibration')) == 2, 30, 'the new calibration of camera_1')
+    assert yaml.safe_load(in_force.get('/camera_1/calibration')[1].yaml) == values
     start = len(log_lines(process.log_path))
 
     # One that does not read is refused, and the calibration in use is kept.
@@ -62,3 +72,4 @@ def test_camera_frames_in_tf_follow_the_calibration_files(ros, launch, calibrati
                  30, start)
     assert same_pose(looked_up(buffer, ros, 'camera_1'), moved)
     assert all(same_pose(looked_up(buffer, ros, c), poses[c]) for c in ('camera_0', 'camera_2'))
+    assert len(in_force.get('/camera_1/calibration')) == 2     # the refused one was never in force

@@ -1,11 +1,14 @@
 """The recorder: an experiment recorded on ARGoS's signal with the simulated arena and the fused
 pipeline; bags always closed, whatever ends the recorder; the disk threshold."""
+import csv
 import glob
 import os
+import subprocess
 import time
 
 import numpy as np
 import pytest
+import yaml
 
 from conftest import ORIGIN_ARG
 from ros_helpers import forget_dead_nodes, wait_for, wait_for_log, wait_for_subscribers
@@ -46,9 +49,11 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import CameraInfo, CompressedImage, Image
     from std_msgs.msg import String, UInt32MultiArray
+    from tycho_msgs.msg import MarkerCorners
     summary = {'/camera_%d/camera/image_rect_color/compressed' % i: CompressedImage for i in range(3)}
     summary.update({'/camera_%d/camera/camera_info' % i: CameraInfo for i in range(3)})
     summary.update({'/camera_%d/tracker/positions_stamped' % i: UInt32MultiArray for i in range(3)})
+    summary.update({'/camera_%d/tracker/marker_corners' % i: MarkerCorners for i in range(3)})
     summary.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
     summary.update({'/camera_%d/epuck_%d/odom' % (i, j): Odometry for i in range(3) for j in range(ROBOTS)})
     video = {'/camera_2/camera/image_rect_color': Image}
@@ -108,8 +113,30 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
     import rosbag
     with rosbag.Bag(summary_bag) as bag:
         _, compressed, _ = next(bag.read_messages(topics=['/camera_1/camera/image_rect_color/compressed']))
+        # The calibration each transformer used (latched, sent before the recording began).
+        calibrations = {topic: msg for topic, msg, _ in bag.read_messages(topics=['/camera_%d/calibration' % i
+                                                                                 for i in range(3)])}
     assert compressed.format == 'bgr8; jpeg compressed bgr8'
     assert cv2.imdecode(np.frombuffer(compressed.data, np.uint8), cv2.IMREAD_COLOR).shape == (610, 810, 3)
+    for i in range(3):
+        msg = calibrations['/camera_%d/calibration' % i]
+        path = os.path.join(calibration_dir, 'camera_%d_transformer.yaml' % i)
+        assert msg.path == path and yaml.safe_load(msg.yaml) == yaml.safe_load(open(path))
+
+    # The recorded experiment exported: one row per fused pose recorded, each robot in the summary.
+    export = subprocess.run(['rosrun', 'tycho_recorder', 'export', summary_bag, '--quiet'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, universal_newlines=True, timeout=120)
+    assert export.returncode == 0, export.stdout
+    stem = summary_bag[:-len('.bag')]
+    with open(stem + '-poses.csv') as stream:
+        rows = list(csv.DictReader(stream))
+    fused = bag_stamps(summary_bag)
+    assert len(rows) == sum(len(fused['/epuck_%d/odometry/filtered' % j]) for j in range(ROBOTS))
+    backed = [r for r in rows if r['stale'] == 'False']
+    assert len(backed) >= 0.95 * len(rows) and sum(1 for r in rows if r['cameras']) >= 0.95 * len(rows)
+    with open(stem + '-robots.csv') as stream:
+        assert sorted(int(r['robot']) for r in csv.DictReader(stream)) == list(range(ROBOTS))
+    assert os.path.getsize(stem + '-trajectories.png') > 10000
 
 
 def test_a_bag_left_active_is_reindexed(ros, tmp_path):

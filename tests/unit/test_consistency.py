@@ -118,6 +118,11 @@ def test_the_window_forgets_old_matches():
         window.add(float(stamp), np.zeros((5, 2)), np.ones((5, 2)) * stamp)
     points, differences = window.arrays()
     assert len(points) == 20 and differences.min() == 6.0
+    assert window.arrays()[0] is points                       # joined once while nothing changes
+    window.add(10.0, np.zeros((5, 2)), np.ones((5, 2)) * 10)
+    assert len(window.arrays()[0]) == 20 and window.arrays()[1].min() == 7.0
+    window.trim(12.5)
+    assert window.arrays()[1].min() == 10.0
 
 
 def test_levels_follow_the_thresholds():

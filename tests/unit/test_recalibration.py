@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from tycho_common.camera_model import CameraModel
+from tycho_common.interpolation import tags_at
 from tycho_transformer.recalibration import (RECALIBRATION_DEFAULTS, ControlPoints, RecalibrationError, control_points,
-                                             others_at, recalibrate)
+                                             recalibrate)
 from tycho_transformer.transform import arena_from_pixels
 
 MATRIX = np.array([[1201.6, 0, 812.4], [0, 1201.6, 607.9], [0, 0, 1]])
@@ -67,8 +68,10 @@ def test_markers_are_paired_with_the_other_cameras_poses_at_their_time():
     def frames(offset, shift=0.0):
         return [(t + shift, {3: (0.1 * (t + shift) + offset, 0.5)}) for t in (0.0, 1 / 15.0, 2 / 15.0)]
     others = {'b': frames(0.001), 'c': frames(0.0, 0.03)}
-    assert list(others_at(0.05, others['c'])) == [3] and others_at(0.05, others['c'])[3] == pytest.approx((0.005, 0.5))
-    assert others_at(0.5, others['c']) == {} and others_at(0.0, others['c']) == {}
+    assert list(tags_at(0.05, others['c'])) == [3] and tags_at(0.05, others['c'])[3] == pytest.approx((0.005, 0.5))
+    assert tags_at(0.5, others['c']) is None and tags_at(0.0, others['c']) is None
+    assert tags_at(0.03, others['c']) == others['c'][0][1]                       # a frame of that very stamp
+    assert tags_at(0.05, [others['c'][0], others['c'][2]]) is None               # a frame lost in between
     own = [(1 / 15.0, {3: (100.0, 200.0), 9: (300.0, 400.0)}), (0.2, {3: (101.0, 200.0)})]
     found = control_points(own, others)
     assert found.ids.tolist() == [3]                  # tag 9: no other camera saw it; t = 0.2: past b's frames

@@ -17,8 +17,8 @@ import math
 import numpy as np
 
 from tycho_common.health import ERROR, OK, WARN
+from tycho_common.interpolation import tags_at
 
-MAX_FRAME_GAP = 0.1      # s: frames further apart than this are not interpolated between
 HUBER = 2.5              # residuals beyond this many robust standard deviations weigh less
 ITERATIONS = 6
 MAX_MATCHES = 20000      # per pair and window (3 s of 20 tags at 15 fps is under 1 000)
@@ -80,19 +80,14 @@ class PairMatcher(object):
 def _compare(frame, others):
     """(points, frame's poses less the others' interpolated at its stamp) of the tags in both, or None
     when `others` hold no frames around frame's stamp (or only ones too far apart)."""
-    before = [f for f in others if f.stamp <= frame.stamp]
-    after = [f for f in others if f.stamp >= frame.stamp]
-    if not before or not after:
+    theirs = tags_at(frame.stamp, others)
+    if theirs is None:
         return None
-    a, b = before[-1], after[0]
-    if b.stamp - a.stamp > MAX_FRAME_GAP:
-        return None
-    share = 0.0 if b.stamp == a.stamp else (frame.stamp - a.stamp) / (b.stamp - a.stamp)
-    ids = [j for j in frame.tags if j in a.tags and j in b.tags]
+    ids = [j for j in frame.tags if j in theirs]
     if not ids:
         return np.zeros((0, 2)), np.zeros((0, 2))
     mine = np.array([frame.tags[j] for j in ids], float)
-    theirs = (1 - share) * np.array([a.tags[j] for j in ids], float) + share * np.array([b.tags[j] for j in ids], float)
+    theirs = np.array([theirs[j] for j in ids], float)
     return (mine + theirs) / 2, mine - theirs
 
 
@@ -101,26 +96,32 @@ def _ordered(camera, other, points, differences):
 
 
 class PairWindow(object):
-    """The matches of one pair of cameras over the last `window` s."""
+    """The matches of one pair of cameras over the last `window` s; arrays() are joined once for all
+    the readers of a window until it changes."""
 
     def __init__(self, window):
         self.window = window
         self.entries = collections.deque()     # (stamp, points, differences)
         self.count = 0
+        self.joined = None
 
     def add(self, stamp, points, differences):
         self.entries.append((stamp, points, differences))
         self.count += len(points)
+        self.joined = None
         self.trim(stamp)
 
     def trim(self, now):
         while self.entries and (self.entries[0][0] < now - self.window or self.count > MAX_MATCHES):
             self.count -= len(self.entries.popleft()[1])
+            self.joined = None
 
     def arrays(self):
-        if not self.entries:
-            return np.zeros((0, 2)), np.zeros((0, 2))
-        return (np.concatenate([e[1] for e in self.entries]), np.concatenate([e[2] for e in self.entries]))
+        """(points (n, 2), differences (n, 2)) of the window."""
+        if self.joined is None:
+            self.joined = ((np.concatenate([e[1] for e in self.entries]), np.concatenate([e[2] for e in self.entries]))
+                           if self.entries else (np.zeros((0, 2)), np.zeros((0, 2))))
+        return self.joined
 
 
 def fit_pair(first, second, points, differences):

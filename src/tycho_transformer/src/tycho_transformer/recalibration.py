@@ -14,10 +14,10 @@ import math
 
 import numpy as np
 
+from tycho_common.interpolation import tags_at
 from tycho_transformer.calibration import fit_similarity
 from tycho_transformer.pose_fit import GRID, coverage, fit_camera_pose
 
-MAX_FRAME_GAP = 0.1     # s: another camera's frames further apart than this are not interpolated between
 OUTLIER_PX = 3.0        # a pair this many RMS residuals off the first fit is left out of the second
 
 RecalibrationSettings = collections.namedtuple('RecalibrationSettings', 'min_tags min_points min_cells max_residual_mm')
@@ -31,27 +31,12 @@ class RecalibrationError(ValueError):
     """Why a camera cannot be recalibrated from what was collected (the message names the fix)."""
 
 
-def others_at(stamp, frames):
-    """{tag id: (x, y)} of one other camera's frames [(stamp, {id: (x, y)})] (sorted by stamp)
-    interpolated at `stamp`; {} without frames at most MAX_FRAME_GAP apart around it."""
-    stamps = [f[0] for f in frames]
-    k = int(np.searchsorted(stamps, stamp))
-    if k < len(frames) and frames[k][0] == stamp:
-        return dict(frames[k][1])
-    if k == 0 or k == len(frames) or frames[k][0] - frames[k - 1][0] > MAX_FRAME_GAP:
-        return {}
-    (t0, a), (t1, b) = frames[k - 1], frames[k]
-    share = (stamp - t0) / (t1 - t0)
-    return {j: ((1 - share) * a[j][0] + share * b[j][0], (1 - share) * a[j][1] + share * b[j][1])
-            for j in a if j in b}
-
-
 def control_points(own, others):
     """ControlPoints from the camera's frames `own` [(stamp, {id: centre (u, v) px})] and the other
     cameras' {camera: [(stamp, {id: (x, y)})]} (each sorted by stamp)."""
     points, pixels, ids = [], [], []
     for stamp, centres in own:
-        seen = [others_at(stamp, frames) for frames in others.values()]
+        seen = [tags_at(stamp, frames) or {} for frames in others.values()]
         for j, pixel in centres.items():
             places = [s[j] for s in seen if j in s]
             if places and all(map(math.isfinite, pixel)) and all(math.isfinite(v) for p in places for v in p):

@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 from conftest import ARENA_ORIGIN, ORIGIN_ARG
+from ros_helpers import wait_for, wait_for_log
 from tycho_common.camera_model import rotation_of
+from tycho_common.odometry import tag_poses_message
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_monitor.consistency import fit_pair
 from tycho_sim.evaluation import truth_by_stamp
@@ -85,6 +87,14 @@ def test_a_bumped_camera_is_noticed_and_recalibrated_from_the_robots(ros, launch
         clock.wait_until(END, timeout=END / 0.5 * 4 + 60)
         recalibration = launch.start('tycho_launchers', 'recalibration.launch', camera='camera_1',
                                      calibration_dir=calibrations, duration=COLLECT)
+        # A second publisher of camera 0's poses (a bag played onto the live system), stamped far in the
+        # future with every tag misplaced by 10 cm: refused, it neither moves the fit nor blocks camera 0.
+        stray = ros.Publisher('/camera_0/tag_poses', TagPoses, queue_size=10)
+        wait_for_log(recalibration.log_path, 'recalibrator: collecting', 120)
+        refusal = 'recalibrator: camera_0 tag_poses: refused a message from /tycho_tests'
+        wait_for(lambda: stray.publish(tag_poses_message(ros.Time.from_sec(clock.now() + 3600.0), 'odom',
+                                                         [(j, 0.1, 0.1, 0.0) for j in range(ROBOTS)], [0.0] * 9))
+                 or refusal in open(recalibration.log_path).read(), 60, 'the recalibrator refusing a stray publisher')
         deadline = time.time() + COLLECT / 0.5 * 4 + 60
         while recalibration.poll() is None and time.time() < deadline:
             time.sleep(0.5)

@@ -13,15 +13,17 @@ import numpy as np
 import pytest
 import rosbag
 import rospy
+import yaml
 from nav_msgs.msg import Odometry
 
 from tycho_common.odometry import planar_odometry
-from tycho_msgs.msg import RecorderState
+from tycho_msgs.msg import CalibrationFile, RecorderState
 from tycho_recorder.export import (CAMERA_POSE_COLUMNS, DEFAULTS, POSE_COLUMNS, ROBOT_COLUMNS, Progress, main,
                                    path_length, read_poses)
 
 T0 = 1800000000
 START = 0.5          # s after T0: the recorder's confirmed start
+CALIBRATIONS = ((0.0, 0.00123), (4.0, 0.00124))     # (s after T0, scale_factor) of camera_0's calibrations
 
 
 def stamp_at(t):
@@ -45,6 +47,10 @@ def write_summary_bag(path, seed=0):
             msg = RecorderState(state=state)
             msg.header.stamp = stamp_at(t)
             bag.write('/recorder/state', msg, stamp_at(t))
+        for t, scale in CALIBRATIONS:      # camera_0's file, and a new one during the run
+            msg = CalibrationFile(path='/lab/camera_0_transformer.yaml', yaml='scale_factor: %r\n' % scale)
+            msg.header.stamp = stamp_at(t)
+            bag.write('/camera_0/calibration', msg, stamp_at(max(t, 0.3)))
         for k in range(300):
             t = k / 30.0
             if not 3.0 <= t < 5.0:
@@ -120,6 +126,17 @@ def test_which_cameras_saw_a_robot_and_when_it_was_stale(summary_bag):
     assert at(2, 7.5)['stale'] == 'True' and at(2, 9.9)['stale'] == 'True'
 
 
+def test_the_calibrations_the_bag_recorded_become_calibration_files(summary_bag):
+    path, _ = summary_bag
+    assert main([path, '--quiet']) == 0
+    directory = path[:-len('.bag')] + '-calibration'
+    assert sorted(os.listdir(directory)) == ['camera_0_transformer.3.500s.yaml', 'camera_0_transformer.yaml']
+    for name, (_, scale) in zip(('camera_0_transformer.yaml', 'camera_0_transformer.3.500s.yaml'), CALIBRATIONS):
+        with open(os.path.join(directory, name)) as stream:
+            text = stream.read()
+        assert yaml.safe_load(text) == {'scale_factor': scale} and '/lab/camera_0_transformer.yaml' in text
+
+
 def test_the_robot_summary(summary_bag):
     path, _ = summary_bag
     assert main([path, '--quiet']) == 0
@@ -182,7 +199,7 @@ def test_bags_it_cannot_export_are_named(tmp_path, summary_bag):
     assert 'video.bag: skipped: no fused poses' in out.getvalue()
     assert sorted(os.listdir(str(output))) == sorted('tycho-experiment-20261220-101500-summary-' + s for s in
                                                      ('poses.csv', 'robots.csv', 'trajectories.png',
-                                                      'trajectories.pdf'))
+                                                      'trajectories.pdf', 'calibration'))
     out, err = io.StringIO(), io.StringIO()
     assert main([video, str(tmp_path / 'missing.bag'), '--quiet'], out=out, err=err) == 1
     assert 'video.bag: no fused poses' in err.getvalue() and 'missing.bag: no such bag' in err.getvalue()

@@ -5,7 +5,9 @@ Per bag STEM.bag, beside it or in --output:
   order: POSE_COLUMNS;
 - STEM-robots.csv: one row per robot: ROBOT_COLUMNS;
 - STEM-trajectories.png and .pdf: every robot's path (the outputs no camera backs left out);
-- with --camera-poses, STEM-camera-poses.csv: every camera's own poses (`/<camera>/epuck_<j>/odom`).
+- with --camera-poses, STEM-camera-poses.csv: every camera's own poses (`/<camera>/epuck_<j>/odom`);
+- STEM-calibration/: the calibration each camera's transformer used (`/<camera>/calibration`), as
+  calibration files.
 
 Which cameras saw a robot at an output: those with a pose of its tag stamped at most `seen_within`
 before the output. Stale: no camera had a pose of the tag within `stale_after` before it (the fusion
@@ -28,10 +30,12 @@ import time
 import numpy as np
 
 from tycho_common.bags import NOT_CLOSED, RECORDER_STATE, bags_in, recorder_span
-from tycho_common.files import atomic_output
+from tycho_common.files import atomic_output, write_atomically
 
 FUSED_TOPIC = re.compile(r'^/epuck_([0-9]+)/odometry/filtered$')
 CAMERA_POSE_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
+CALIBRATION_TOPIC = re.compile(r'^/([^/]+)/calibration$')
+CALIBRATION = 'tycho_msgs/CalibrationFile'
 ODOMETRY = 'nav_msgs/Odometry'
 FORMATS = ('csv', 'parquet')
 SPLIT_ABOVE = 50000      # messages: a smaller bag is read faster than a second process starts
@@ -49,9 +53,9 @@ ROBOT_COLUMNS = ['robot', 'first', 'last', 'outputs', 'stale_outputs', 'tracked'
 Settings = collections.namedtuple('Settings', 'seen_within stale_after max_gap distance_step')
 DEFAULTS = Settings(seen_within=0.1, stale_after=1.0, max_gap=0.5, distance_step=0.5)
 
-BagPoses = collections.namedtuple('BagPoses', 'fused cameras start_ns')
+BagPoses = collections.namedtuple('BagPoses', 'fused cameras start_ns calibrations')
 BagPoses.__doc__ = """fused ({robot: Poses}), cameras ({(camera, robot): Poses}), start_ns (the
-experiment's start)."""
+experiment's start), calibrations ({camera: [(stamp ns, path, yaml)]}: what its transformer used)."""
 Poses = collections.namedtuple('Poses', 'stamps values')
 Poses.__doc__ = """stamps (int64 ns, sorted), values (N × 6: x, y, yaw, var_x, var_y, var_yaw)."""
 
@@ -117,6 +121,12 @@ def read_poses(path, progress=None, split_above=SPLIT_ABOVE):
         states = [topic for topic, entry in info.items() if entry.msg_type == RECORDER_STATE]
         state_rows = sorted((msg.header.stamp.to_nsec(), msg.state)
                             for _, msg, _ in (bag.read_messages(topics=states) if states else ()))
+        calibration_topics = [topic for topic, entry in info.items()
+                              if entry.msg_type == CALIBRATION and CALIBRATION_TOPIC.match(topic)]
+        calibrations = collections.defaultdict(list)
+        for topic, msg, _ in (bag.read_messages(topics=calibration_topics) if calibration_topics else ()):
+            calibrations[CALIBRATION_TOPIC.match(topic).group(1)].append((msg.header.stamp.to_nsec(), msg.path,
+                                                                          msg.yaml))
     counts = {topic: info[topic].message_count for topic in list(fused) + list(cameras)}
     total = sum(counts.values())
     here, there = _halves(counts) if total > split_above and (os.cpu_count() or 1) > 1 else (list(counts), [])
@@ -134,7 +144,8 @@ def read_poses(path, progress=None, split_above=SPLIT_ABOVE):
     robots = {fused[topic]: value for topic, value in poses.items() if topic in fused}
     span = recorder_span(state_rows)
     start = span[0] if span else min(int(p.stamps[0]) for p in robots.values())
-    return BagPoses(robots, {cameras[topic]: value for topic, value in poses.items() if topic in cameras}, start)
+    return BagPoses(robots, {cameras[topic]: value for topic, value in poses.items() if topic in cameras}, start,
+                    {camera: sorted(set(found)) for camera, found in calibrations.items()})
 
 
 def backing(stamps, camera_poses, settings):
@@ -250,6 +261,21 @@ def plot_trajectories(table, title, png, pdf, max_gap=DEFAULTS.max_gap):
     plt.close(figure)
 
 
+def write_calibrations(poses, directory, bag_name):
+    """Each camera's calibration in the bag as DIRECTORY/<camera>_transformer.yaml (the one in force at
+    the start; one that replaced it during the run as <camera>_transformer.<s since the start>s.yaml), a
+    calibration_dir for the transformers; returns the paths."""
+    written = []
+    for camera in sorted(poses.calibrations):
+        for k, (stamp, path, text) in enumerate(poses.calibrations[camera]):
+            since = (stamp - poses.start_ns) * 1e-9
+            name = '%s_transformer.yaml' % camera if k == 0 else '%s_transformer.%.3fs.yaml' % (camera, since)
+            written.append(os.path.join(directory, name))
+            write_atomically(written[-1], '# %s of %s, %.3f s from the start: %s as its transformer read it\n%s'
+                             % ('/%s/calibration' % camera, bag_name, since, path, text))
+    return written
+
+
 def write_table(table, path, fmt):
     with atomic_output(path) as temporary:
         if fmt == 'parquet':
@@ -270,15 +296,16 @@ def export_bag(path, output_dir, fmt='csv', camera_poses=False, settings=DEFAULT
     if camera_poses:
         written.append(stem + '-camera-poses.' + fmt)
         write_table(camera_pose_table(poses), written[-1], fmt)
-    return written
+    return written + write_calibrations(poses, stem + '-calibration', os.path.basename(path))
 
 
 DESCRIPTION = """Fused trajectories of recorded experiments, as tables that pandas, R or MATLAB read and a
 plot. For each summary bag STEM.bag (a directory: each .bag in it; .bag.active files are named and
 skipped) writes STEM-poses.csv (one row per fused output: %s), STEM-robots.csv (one row per robot:
 %s) and STEM-trajectories.png/.pdf; with --camera-poses also STEM-camera-poses.csv (every camera's own
-poses). Exit status: 0 when every bag was exported, 1 when one was not (said why on stderr), 2 for
-wrong arguments.""" % (', '.join(POSE_COLUMNS), ', '.join(ROBOT_COLUMNS))
+poses); the calibrations the bag recorded go into STEM-calibration/ as calibration files. Exit
+status: 0 when every bag was exported, 1 when one was not (said why on stderr), 2 for wrong
+arguments.""" % (', '.join(POSE_COLUMNS), ', '.join(ROBOT_COLUMNS))
 
 
 def parse_arguments(argv):

@@ -14,7 +14,7 @@ from ros_helpers import log_lines
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_common.crop import CALIBRATION_COMMAND, polygon_yaml
 from tycho_sim.arena import load_layout
-from tycho_sim.evaluation import tags_in_view, truth_by_stamp
+from tycho_sim.evaluation import tags_usable, truth_by_stamp
 from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world
 
 pytestmark = pytest.mark.integration
@@ -119,10 +119,11 @@ def test_trackers_see_only_their_region_and_a_broken_file_stops_only_its_camera(
     assert not [line for line in lines if 'Traceback' in line or 'unexpected error' in line]
 
     # The fusion still has every robot that camera 2 sees (whose crop file takes in its whole image),
-    # over the last 2 s: long enough for its tracker to find a tag that came into view (16 frames).
+    # clear of its image's edge, over the last 2 s: long enough for its tracker to find a tag that came
+    # into view (16 frames).
     last = max(truths)
     recent = [stamp for stamp in truths if (last - stamp).to_sec() <= 2.0]
-    seen_by_2 = set.intersection(*[tags_in_view(cameras[2], truths[stamp], ARENA_ORIGIN) for stamp in recent])
+    seen_by_2 = set.intersection(*[tags_usable(cameras[2], truths[stamp], ARENA_ORIGIN) for stamp in recent])
     fused = {j for j in range(ROBOTS) if any(abs(m.header.stamp.to_sec() - last.to_sec()) < 0.5
                                              for m in recorded['/epuck_%d/odometry/filtered' % j])}
     print('robots camera 2 sees: %s; fused: %s' % (sorted(seen_by_2), sorted(fused)))

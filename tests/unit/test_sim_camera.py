@@ -135,3 +135,16 @@ def test_transformer_calibration_of_a_camera_maps_pixels_to_the_arena():
         assert similarity_error(tipped, cal, origin, np.array([0.1, 0.05])) < 1e-3
         far = [similarity_error(tipped, cal, origin, np.array(xy)) for xy in ([1.3, 1.3], [-1.3, 1.3], [1.3, -1.3])]
         assert max(far) > 2e-3, (tipped.name, far)
+
+
+def test_a_tag_in_view_near_the_edge_is_not_usable():
+    from tycho_sim.evaluation import tags_in_view, tags_usable
+    _, cameras = load_layout()
+    camera = cameras[0]
+    # Walk a tag from the image's centre towards its right edge (arena origin: the world's).
+    centre = camera.position[:2]
+    steps = [(k, (centre[0] + 0.002 * k, centre[1], 0.0)) for k in range(2000)]
+    in_view = [k for k, pose in steps if tags_in_view(camera, {0: pose}, (0.0, 0.0, 0.0))]
+    usable = [k for k, pose in steps if tags_usable(camera, {0: pose}, (0.0, 0.0, 0.0))]
+    assert usable and set(usable) < set(in_view)
+    assert in_view[-1] - usable[-1] >= 2       # the last few millimetres before the edge: seen, not taken

@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from tycho_common.odometry import yaw_of
+from tycho_common.positions import EDGE_MARGIN, MIN_EDGE_MARGIN
 from tycho_sim.world import TAG_SIZE, arena_to_world, marker_corners_world
 
 
@@ -27,6 +28,19 @@ def tags_in_view(camera, truths, arena_origin):
         if camera.sees(camera.project(corners)):
             inside.add(tag_id)
     return inside
+
+
+def tags_usable(camera, truths, arena_origin, edge_margin=EDGE_MARGIN):
+    """IDs whose marker a transformer takes from `camera`'s image: its corners inside the image by
+    `edge_margin` of its side, as tycho_common.positions.usable_markers asks (a tag can be in view, its
+    marker detected, and still too near the edge to be used)."""
+    usable = set()
+    for tag_id, (x, y, yaw) in truths.items():
+        corners = camera.project(marker_corners_world(*arena_to_world(x, y, yaw, arena_origin)))
+        side = np.mean(np.hypot(*(np.roll(corners, -1, axis=0) - corners).T))
+        if camera.sees(corners, max(MIN_EDGE_MARGIN, edge_margin * side)):
+            usable.add(tag_id)
+    return usable
 
 
 def detection_tally(camera, reports, truths, arena_origin, entry_frames=0):

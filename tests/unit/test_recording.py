@@ -18,13 +18,16 @@ def test_both_bags_share_one_timestamp():
     assert again == ('/data/tycho-experiment-20261215-102059-3-summary.bag', '/data/tycho-experiment-20261215-102059-3-video.bag')
 
 
-def test_default_topics_are_the_originals_and_what_the_aruco_analysis_needs():
+def test_default_topics_are_the_originals_and_what_the_aruco_analysis_and_reprocessing_need():
     topics = ['/camera_0/camera/image_rect_color/compressed', '/camera_12/camera/camera_info',
               '/camera_2/camera/image_rect_color', '/epuck_7/odometry/filtered', '/camera_1/tracker/positions_stamped',
               '/camera_1/epuck_33/odom', '/camera_1/tracker/marker_corners', '/camera_0/camera/image_rect_color',
-              '/epuck_7/odometry/filtered/extra', '/tf', '/camera_2/view', '/camera_2/viewer', '/recorder/state']
-    assert matching(SUMMARY_TOPICS, topics) == ['/camera_0/camera/image_rect_color/compressed',
-                                                '/camera_1/epuck_33/odom', '/camera_1/tracker/positions_stamped',
+              '/epuck_7/odometry/filtered/extra', '/tf', '/camera_2/view', '/camera_2/viewer', '/recorder/state',
+              '/camera_0/calibration', '/a/b/calibration']
+    # ... and what re-processing needs: the sub-pixel corners and the calibration in force.
+    assert matching(SUMMARY_TOPICS, topics) == ['/camera_0/calibration', '/camera_0/camera/image_rect_color/compressed',
+                                                '/camera_1/epuck_33/odom', '/camera_1/tracker/marker_corners',
+                                                '/camera_1/tracker/positions_stamped',
                                                 '/camera_12/camera/camera_info', '/camera_2/view',
                                                 '/epuck_7/odometry/filtered', '/recorder/state']
     assert matching(video_topics(VIDEO_TOPICS, ['camera_2']), topics) == ['/camera_12/camera/camera_info',

@@ -4,6 +4,7 @@ within seconds, with the offset and rotation, while the other cameras stay OK; r
 then finds its new pose from the tags the other cameras place, and its poses are right again."""
 import math
 import os
+import re
 import shutil
 import time
 
@@ -91,16 +92,21 @@ def test_a_bumped_camera_is_noticed_and_recalibrated_from_the_robots(ros, launch
         # future with every tag misplaced by 10 cm: refused, it neither moves the fit nor blocks camera 0.
         stray = ros.Publisher('/camera_0/tag_poses', TagPoses, queue_size=10)
         wait_for_log(recalibration.log_path, 'recalibrator: collecting', 120)
-        refusal = 'recalibrator: camera_0 tag_poses: refused a message from /tycho_tests'
+        refusals = ('recalibrator: camera_0 tag_poses: refused a message from /tycho_tests',
+                    'recalibrator: camera_0 tag_poses: stamp 3600')
         wait_for(lambda: stray.publish(tag_poses_message(ros.Time.from_sec(clock.now() + 3600.0), 'odom',
                                                          [(j, 0.1, 0.1, 0.0) for j in range(ROBOTS)], [0.0] * 9))
-                 or refusal in open(recalibration.log_path).read(), 60, 'the recalibrator refusing a stray publisher')
+                 or any(text in open(recalibration.log_path).read() for text in refusals), 60,
+                 'the recalibrator refusing a stray publisher')
         deadline = time.time() + COLLECT / 0.5 * 4 + 60
         while recalibration.poll() is None and time.time() < deadline:
             time.sleep(0.5)
         with open(recalibration.log_path) as stream:
             log = stream.read()
         assert recalibration.returncode == 0, log[-3000:]
+        # Camera 0's own poses were taken all along (a stray that spoke first would once have held its topic).
+        progress = [line for line in log.splitlines() if re.search(r'recalibrator: [0-9]+ of %g s' % COLLECT, line)]
+        assert progress and ' 0 of camera_0' not in progress[-1], progress
         print('\n'.join(line for line in log.splitlines() if 'recalibrator: wrote' in line))
         backups = [n for n in os.listdir(calibrations) if n.startswith('camera_1_transformer.yaml.')
                    and n.endswith('.bak')]

@@ -31,6 +31,7 @@ import numpy as np
 
 from tycho_common.bags import NOT_CLOSED, RECORDER_STATE, bags_in, recorder_span
 from tycho_common.files import atomic_output, write_atomically
+from tycho_common.odometry import yaw_of
 
 FUSED_TOPIC = re.compile(r'^/epuck_([0-9]+)/odometry/filtered$')
 CAMERA_POSE_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
@@ -66,7 +67,6 @@ class ExportError(ValueError):
 
 def odometry_values(msg):
     """(stamp ns, (x, y, yaw, var_x, var_y, var_yaw)) of a nav_msgs/Odometry."""
-    from tycho_common.odometry import yaw_of
     pose, covariance = msg.pose.pose, msg.pose.covariance
     return msg.header.stamp.to_nsec(), (pose.position.x, pose.position.y, yaw_of(pose.orientation),
                                         covariance[0], covariance[7], covariance[35])

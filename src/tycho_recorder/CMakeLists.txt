@@ -5,5 +5,5 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
 
-catkin_install_python(PROGRAMS nodes/recorder_node nodes/compressor nodes/video_writer nodes/export
+catkin_install_python(PROGRAMS nodes/recorder_node nodes/compressor nodes/video_writer nodes/export nodes/reprocess
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -20,4 +20,8 @@
   <exec_depend>python3-pandas</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>tycho_transformer</exec_depend>
+  <exec_depend>tycho_fusion</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>genpy</exec_depend>
 </package>

@@ -1,7 +1,13 @@
 """What every reader of Tycho's bags agrees on: which files of a directory are bags, and when the
 recorder's confirmed recording began and ended (its state topic, recorded in the bag)."""
 import os
+import re
 
+#: The summary bag's topics that readers pick by name: the fused poses, each camera's poses and the
+#: calibration each camera's transformer used.
+FUSED_TOPIC = re.compile(r'^/epuck_([0-9]+)/odometry/filtered$')
+CAMERA_POSE_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
+CALIBRATION_TOPIC = re.compile(r'^/([^/]+)/calibration$')
 RECORDER_STATE = 'tycho_msgs/RecorderState'
 NOT_CLOSED = ('still being recorded, or its recorder was killed: if nothing records it, make a copy and '
               '`rosbag reindex` the copy')

@@ -85,8 +85,9 @@ def corners_message(secs, nsecs, frame_id, width, height, ids, corners):
 
 def frame_of_message(message):
     """(PositionsFrame, the image's (width, height) or None when the message does not say) of either
-    tracker output; MalformedPositions for one that does not follow its layout."""
-    if isinstance(message, MarkerCorners):
+    tracker output (also a bag's: rosbag reads into classes of its own, of the same _type);
+    MalformedPositions for one that does not follow its layout."""
+    if message._type == MarkerCorners._type:
         if len(message.corners) != 8 * len(message.ids):
             raise MalformedPositions('corners length', 'marker_corners has %d corner values for %d markers; expected '
                                      '8 per marker' % (len(message.corners), len(message.ids)))

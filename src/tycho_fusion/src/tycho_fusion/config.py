@@ -4,7 +4,12 @@ import re
 
 import numpy as np
 
+from tycho_common.checks import STAMP_PARAMS
+from tycho_common.health import DIAGNOSTIC_PARAMS
+from tycho_common.params import Param, non_negative, positive
+from tycho_fusion.engine import CONFIRM_TIMEOUT, FORGET_TIMEOUT, JUMP_DISTANCE, MAX_SPEED, MAX_TURN_RATE
 from tycho_fusion.filter import planar_part
+from tycho_fusion.intake import VIEW_MARGIN
 
 Sensor = collections.namedtuple('Sensor', 'name topic differential pose_positions')
 Sensor.__doc__ = """An odomN input: topic as configured (e.g. camera_2/odom), whether differential, and
@@ -19,6 +24,28 @@ DEFAULT_PROCESS_NOISE = (0.05, 0.05, 0.06, 0.03, 0.03, 0.06, 0.025, 0.025, 0.04,
 POSE_FULL = (0, 1, 5)   # x, y, yaw in robot_localization's order
 _CONFIG_NAMES = ('x', 'y', 'z', 'roll', 'pitch', 'yaw', 'vx', 'vy', 'vz', 'vroll', 'vpitch', 'vyaw',
                  'ax', 'ay', 'az')
+
+
+#: The built-in fusion's own parameters (robot_localization's keys are fusion_config's).
+FUSION_PARAMS = (
+    Param('tags', list(range(50)), list, 'tag IDs to fuse (one filter each)'),
+    Param('arena', '', str, 'arena description: one odomN input per camera of it; empty: the odomN inputs of the '
+          'configuration as written'),
+    Param('stale_timeout', 1.0, float, 's without any measurement after which a tag stops drifting '
+          '(velocities zeroed, pose held, covariance growing)', non_negative),
+    Param('forget_timeout', FORGET_TIMEOUT, float, 's without any measurement after which a tag is no longer '
+          'published (until it is seen again)', positive),
+    Param('confirm_timeout', CONFIRM_TIMEOUT, float, 's a new track waits for a pose of a later image that '
+          'confirms it; unconfirmed, it is dropped unpublished', positive),
+    Param('jump_distance', JUMP_DISTANCE, float, 'm: an absolute pose farther than this from the prediction, '
+          'plus max_speed × the time since the tag\'s last accepted pose, is rejected (a misread tag)', positive),
+    Param('max_speed', MAX_SPEED, float, 'm/s: fastest a robot moves (e-puck: 0.13)', positive),
+    Param('max_turn_rate', MAX_TURN_RATE, float, 'rad/s: fastest a robot turns', positive),
+    Param('view_margin', VIEW_MARGIN, float, 'm a pose may lie outside its camera\'s view outline',
+          non_negative),
+    Param('leave_out_inconsistent', True, bool, 'leave out the frames of a camera the consistency monitor has in '
+          'ERROR on /diagnostics'),
+) + STAMP_PARAMS + DIAGNOSTIC_PARAMS
 
 
 class FusionConfigError(ValueError):

@@ -143,6 +143,12 @@ class FusionEngine(object):
                                for differential, positions in kinds]
         self._group_absolute = [not differential for differential, _ in kinds]
 
+    @classmethod
+    def from_params(cls, config, params):
+        """The engine of tycho_fusion.config.FUSION_PARAMS `params` (read and checked)."""
+        return cls(config, [int(t) for t in params['tags']], params['stale_timeout'], params['jump_distance'],
+                   params['max_speed'], params['max_turn_rate'], params['confirm_timeout'], params['forget_timeout'])
+
     def add(self, sensor_index, tag_id, stamp, frame_id, x, y, yaw, covariance):
         """Queues one pose (covariance: 3 × 3 of x, y, yaw). Returns the problem text of a dropped
         measurement, else None."""

@@ -87,6 +87,21 @@ def joined(measurements):
                           for parts in zip(*measurements)])
 
 
+def fuse_tick(engine, frames, now, stamp_check, views, names):
+    """(the tick's Estimates, [Problem]) of one tick of the fusion at `now`: the frames [(sensor,
+    TagPoses)] received since the last tick are checked (frame_measurements; `names`: each sensor's
+    topic, for the problems) and fused, then the engine ticks."""
+    measurements, problems = [], []
+    for sensor, msg in frames:
+        frame, frame_problems = frame_measurements(sensor, msg, now, stamp_check, views, 'fusion: ' + names[sensor])
+        problems += frame_problems
+        if frame is not None:
+            measurements.append(frame)
+    if measurements:
+        problems += [Problem(p.kind, 'fusion: ' + p.text) for p in engine.add_batch(*joined(measurements))]
+    return engine.tick(now), problems
+
+
 class InconsistentCameras(object):
     """The cameras that the consistency monitor (tycho_monitor's consistency node) has in ERROR on
     /diagnostics: poses off the other cameras' by centimetres. Their frames are left out until they

@@ -56,6 +56,14 @@ def split_stamps(stamps):
     return list(zip((secs.astype(np.int64) + carry).tolist(), np.where(carry, nsecs - 1000000000, nsecs).tolist()))
 
 
+def fused_odometry_bytes(config, estimates):
+    """The serialised /epuck_<j>/odometry/filtered messages of Estimates."""
+    stamps = split_stamps([e.stamp for e in estimates])
+    bodies = odometry_bodies([e.state for e in estimates], np.array([e.covariance for e in estimates]))
+    return odometry_bytes_batch([stamp + (config.world_frame, '%s_%d' % (config.base_link_prefix, e.tag_id))
+                                 for stamp, e in zip(stamps, estimates)], bodies)
+
+
 class FusedPublisher(object):
     """Publishes a tick's Estimates: /epuck_<j>/odometry/filtered for each tag that has a subscriber,
     and one /tf message with all of them, serialised all at once (tycho_fusion.serialise) and sent
@@ -74,17 +82,12 @@ class FusedPublisher(object):
     def publish(self, estimates):
         if not estimates:
             return
-        stamps = split_stamps([e.stamp for e in estimates])
-        children = ['%s_%d' % (self.config.base_link_prefix, e.tag_id) for e in estimates]
-        wanted = [k for k, e in enumerate(estimates) if self.odometry[e.tag_id].get_num_connections()]
+        wanted = [e for e in estimates if self.odometry[e.tag_id].get_num_connections()]
         if wanted:
-            bodies = odometry_bodies([estimates[k].state for k in wanted],
-                                     np.array([estimates[k].covariance for k in wanted]))
-            messages = odometry_bytes_batch([stamps[k] + (self.config.world_frame, children[k]) for k in wanted],
-                                            bodies)
-            for k, data in zip(wanted, messages):
-                self.odometry[estimates[k].tag_id].publish(data)
+            for e, data in zip(wanted, fused_odometry_bytes(self.config, wanted)):
+                self.odometry[e.tag_id].publish(data)
         if self.tf is not None and self.tf.get_num_connections():
             self.tf.publish(transforms_bytes(
-                [stamp + (self.config.world_frame, child, e.state[X], e.state[Y], e.state[YAW])
-                 for stamp, child, e in zip(stamps, children, estimates)]))
+                [stamp + (self.config.world_frame, '%s_%d' % (self.config.base_link_prefix, e.tag_id), e.state[X],
+                          e.state[Y], e.state[YAW])
+                 for stamp, e in zip(split_stamps([e.stamp for e in estimates]), estimates)]))

@@ -23,19 +23,16 @@ import concurrent.futures
 import math
 import multiprocessing
 import os
-import re
 import sys
 import time
 
 import numpy as np
 
-from tycho_common.bags import NOT_CLOSED, RECORDER_STATE, bags_in, recorder_span
+from tycho_common.bags import (CALIBRATION_TOPIC, CAMERA_POSE_TOPIC, FUSED_TOPIC, NOT_CLOSED, RECORDER_STATE, bags_in,
+                               recorder_span)
 from tycho_common.files import atomic_output, write_atomically
 from tycho_common.odometry import yaw_of
 
-FUSED_TOPIC = re.compile(r'^/epuck_([0-9]+)/odometry/filtered$')
-CAMERA_POSE_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
-CALIBRATION_TOPIC = re.compile(r'^/([^/]+)/calibration$')
 CALIBRATION = 'tycho_msgs/CalibrationFile'
 ODOMETRY = 'nav_msgs/Odometry'
 FORMATS = ('csv', 'parquet')

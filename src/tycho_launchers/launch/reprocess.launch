@@ -1,0 +1,33 @@
+<launch>
+  <!-- Tycho: a recorded experiment re-processed: the transformers and the fusion run again on a summary
+       bag's tracker output, with the calibration in force when it was recorded or with corrected files,
+       into a new summary bag beside it (tycho_recorder's reprocess; docs/reprocess.md). Needs no camera,
+       no clock and no other node; roslaunch ends when the bag is written.
+         roslaunch tycho_launchers reprocess.launch bag:=BAG [calibration_dir:=DIR] [output:=PATH] -->
+  <arg name="bag" doc="the summary bag to re-process"/>
+  <arg name="calibration_dir" default="" doc="directory of corrected NAME_transformer.yaml; empty: the calibration recorded in the bag (the one in force)"/>
+  <arg name="fusion" default="builtin" doc="builtin: tycho_fusion, as fast as it computes"/>
+  <arg name="output" default="" doc="the new bag; empty: STEM-reprocessed.bag beside the bag (never over a file)"/>
+  <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description the experiment ran with"/>
+  <!-- As in multi_camera.launch: keep the values the experiment ran with. -->
+  <arg name="yaw_estimate" default="square_fit" doc="transformer yaw: top_edge | square_fit"/>
+  <arg name="camera_model" default="true" doc="true: the transformers project through the camera's pose where the calibration has it; false: the similarity"/>
+  <arg name="id_confirmation" default="true" doc="true: a tag is published once its ID is confirmed; false: every detection"/>
+  <arg name="builtin_config" default="$(find tycho_launchers)/config/ukf_tycho_absolute.yaml" doc="the built-in fusion's robot_localization-style parameters"/>
+  <arg name="first_tag" default="0" doc="fused tag IDs: first_tag … last_tag"/>
+  <arg name="last_tag" default="49" doc="fused tag IDs: first_tag … last_tag"/>
+
+  <node pkg="tycho_recorder" type="reprocess" name="reprocess" output="screen" required="true" clear_params="true">
+    <param name="bag" value="$(arg bag)"/>
+    <param name="calibration_dir" value="$(arg calibration_dir)" type="str"/>
+    <param name="fusion" value="$(arg fusion)"/>
+    <param name="output" value="$(arg output)" type="str"/>
+    <param name="arena" value="$(arg arena)"/>
+    <param name="transformer/yaw_estimate" value="$(arg yaw_estimate)"/>
+    <param name="transformer/use_camera_pose" value="$(arg camera_model)"/>
+    <param unless="$(arg id_confirmation)" name="transformer/confirm_count" value="1"/>
+    <param unless="$(arg id_confirmation)" name="transformer/size_tolerance" value="1000.0"/>
+    <rosparam command="load" ns="builtin" file="$(arg builtin_config)"/>
+    <rosparam param="builtin/tags" subst_value="true">$(eval list(range(int(first_tag), int(last_tag) + 1)))</rosparam>
+  </node>
+</launch>

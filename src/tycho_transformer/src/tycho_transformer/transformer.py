@@ -1,0 +1,75 @@
+"""What a transformer does with one camera's frames, without ROS: its parameters, the calibration it
+maps with, and each frame's published tag poses. The transformer node runs it on live frames, the
+re-processing of a recorded experiment (tycho_recorder.reprocess) on a bag's."""
+import math
+
+from tycho_common import aruco
+from tycho_common.checks import STAMP_PARAMS
+from tycho_common.health import DIAGNOSTIC_PARAMS
+from tycho_common.params import Param, non_negative, one_of, positive
+from tycho_transformer.calibration import camera_of
+from tycho_transformer.camera import IMAGE_SIZE_PARAMS
+from tycho_transformer.confirmation import CONFIRMATION_PARAMS, IdConfirmation
+from tycho_transformer.transform import (CORNER_SIGMA, SUBPIXEL_CORNERS_PARAM, YAW_ESTIMATES, CameraGeometry,
+                                         frame_poses)
+
+TRANSFORMER_PARAMS = (
+    Param('dictionary', aruco.DEFAULT_DICTIONARY, str, 'ArUco dictionary: one odom topic per tag ID'),
+    Param('calibration_file', '', str, 'the calibration YAML (camera_pose and the four similarity keys); '
+          'empty: tycho_transformer/config/<namespace>_transformer.yaml'),
+    Param('use_camera_pose', True, bool, 'false: map pixels with the original\'s similarity even where the file '
+          'has the camera\'s pose'),
+    Param('tag_height', 0.0, float, 'm above the floor of the robots\' tags; 0: the calibration board\'s height '
+          '(the file\'s camera_pose.tag_height)', non_negative),
+    Param('camera_frame', '', str, 'the camera\'s optical frame in tf (its images\' frame_id); empty: the '
+          'namespace\'s last name (camera_0)'),
+    Param('yaw_estimate', 'top_edge', str, 'top_edge: direction corner 0 → 1 (the original); square_fit: '
+          'the same direction from all four edges, half the noise', one_of(*YAW_ESTIMATES)),
+    SUBPIXEL_CORNERS_PARAM,
+    Param('corner_sigma', CORNER_SIGMA, float, 'px, standard deviation of a sub-pixel corner: the published '
+          'covariances follow from it and the calibration (whole-pixel corners add their rounding)', positive),
+) + CONFIRMATION_PARAMS + IMAGE_SIZE_PARAMS + STAMP_PARAMS + DIAGNOSTIC_PARAMS
+#: The transformer's parameters that re-processing takes from its launch file (the rest are defaults).
+PROCESSING_PARAMS = ('use_camera_pose', 'tag_height', 'yaw_estimate', 'subpixel_corners', 'corner_sigma',
+                     'dictionary') + tuple(p.name for p in CONFIRMATION_PARAMS)
+
+
+def keys_in_force(values, overrides, use_camera_pose):
+    """The calibration keys a transformer maps with: the file's `values` with `overrides` (private
+    parameters of the same names) over them; without camera_pose when there are overrides or
+    use_camera_pose is false (the similarity is then used)."""
+    if overrides:
+        values = dict(values, **overrides)
+    if overrides or not use_camera_pose:
+        values = {key: value for key, value in values.items() if key != 'camera_pose'}
+    return values
+
+
+def camera_geometry(values, source, params):
+    """The CameraGeometry of the calibration keys `values` (read from `source`); CalibrationError
+    naming `source` and the fix when they are unusable."""
+    rounding = 0.0 if params['subpixel_corners'] else 1.0 / 12.0   # variance of rounding to whole pixels
+    corner_sigma = math.sqrt(params['corner_sigma'] ** 2 + rounding)
+    camera, description = camera_of(values, source, params['use_camera_pose'], params['tag_height'] or None)
+    return CameraGeometry(camera, description, params['marker_size'], params['yaw_estimate'], corner_sigma)
+
+
+class FrameTransformer(object):
+    """One camera's decoded frames, in the order they come, → the tag poses its transformer publishes.
+    `geometry` may be replaced between frames (a new calibration); ParameterError or ValueError for
+    unusable parameters."""
+
+    def __init__(self, params, geometry):
+        self.geometry = geometry
+        self.yaw_estimate = params['yaw_estimate']
+        self.dictionary_size = aruco.dictionary_size(aruco.get_dictionary(params['dictionary']))
+        self.tag_size = (params['marker_size'], params['size_tolerance'])
+        self.confirmation = IdConfirmation.from_params(params)
+
+    def poses(self, frame, image_size):
+        """(poses to publish, how many were held back unconfirmed, [Problem]) of a PositionsFrame from
+        an image of `image_size` (width, height)."""
+        poses, problems = frame_poses(frame, self.geometry.camera, self.dictionary_size, image_size,
+                                      self.yaw_estimate, self.tag_size)
+        confirmed, unconfirmed = self.confirmation.plausible(poses, frame.secs + frame.nsecs / 1e9)
+        return confirmed, len(poses) - len(confirmed), problems + unconfirmed

@@ -19,11 +19,12 @@ import time
 from tycho_common.checks import Problem
 
 # The original's topics, for cameras of any name ([^/]+: one namespace), and what re-processing needs:
-# each camera's sub-pixel corners and the calibration its transformer used.
+# each camera's sub-pixel corners, the calibration its transformer used, and which frames the fusion
+# took at each of its ticks.
 SUMMARY_TOPICS = ['/([^/]+)/camera/image_rect_color/compressed', '/([^/]+)/camera/camera_info',
                   '/epuck_(.*)/odometry/filtered', '/([^/]+)/tracker/positions_stamped',
                   '/([^/]+)/tracker/marker_corners', '/([^/]+)/calibration',
-                  '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', '/recorder/state']
+                  '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', '/fusion/ticks', '/recorder/state']
 #: {video}: each camera of the arena description with record_video (the original's camera 2).
 VIDEO_TOPICS = ['/{video}/camera/image_rect_color', '/([^/]+)/camera/camera_info']
 

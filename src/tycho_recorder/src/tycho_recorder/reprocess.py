@@ -5,16 +5,19 @@ bag is written beside the old one.
 
 Read from the bag, for every camera of the arena description: tracker/marker_corners (sub-pixel
 corners; tracker/positions_stamped, whole pixels, where a bag has no marker_corners),
-camera/camera_info (the image size), calibration (the calibration in force, and when it changed) and
-epuck_<j>/odom (when the live transformer published each frame's poses: when the fusion received
-them); and when the fused poses were recorded (the phase of the fusion's ticks).
+camera/camera_info (the image size) and calibration (the calibration in force, and when it
+changed); and the built-in fusion's record of its ticks, /fusion/ticks: when it ticked and which
+frames it took at each tick.
 
 Replayed as the live system ran it: each camera's frames go through tycho_transformer.transformer in
 their recorded order, the transformer's clock at each frame its recording time; the frames' poses
-go to the fusion (tycho_fusion's engine and intake, as its node) at its ticks, each frame at the
-first tick at or after the time the live fusion received it. Where the live fusion took a frame a
-tick later or earlier than that, or left out a camera the consistency monitor had in ERROR (not
-recorded), the re-fused pose differs by what one frame changes.
+go to the fusion (tycho_fusion's engine and intake, as its node) at the ticks recorded, each frame at
+the tick that took it live — the same poses come out, with the same calibration. A frame the record
+does not list (the fusion left its camera out as inconsistent, or it had no poses then) is fused at
+the first tick after it reached the fusion. A bag without the record (recorded by an older Tycho, or
+with fusion robot_localization) has its ticks estimated from when the fused poses were recorded and
+its frames' arrivals from when each camera's poses (epuck_<j>/odom) were: a frame the live fusion
+took a tick later or earlier than that differs by what one frame changes.
 
 The new bag holds every message of the old one but those made again — /epuck_<j>/odometry/filtered,
 /<camera>/epuck_<j>/odom, /<camera>/tag_poses, /<camera>/view and /<camera>/calibration — and the new
@@ -22,8 +25,11 @@ ones, each at the time the live system would have recorded it: fused poses at th
 poses when its frame reached the fusion, the calibration and view from when they were in force.
 """
 import collections
+import concurrent.futures
 import heapq
+import io
 import math
+import multiprocessing
 import os
 import time
 
@@ -47,7 +53,9 @@ FUSIONS = ('builtin',)
 MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC)
 _MADE_AGAIN_SUFFIXES = ('/tag_poses', '/view')
 ODOMETRY, CORNERS, POSITIONS = 'nav_msgs/Odometry', 'tycho_msgs/MarkerCorners', 'std_msgs/UInt32MultiArray'
-LATCHED = {'latching': '1'}
+TICKS_TOPIC, FUSION_TICK = '/fusion/ticks', 'tycho_msgs/FusionTick'
+LATCHED = {'latching': '1', 'callerid': '/reprocess'}
+BATCH = 512        # fused poses sent at once from the fusion's process to the writing one
 
 
 class ReprocessError(ValueError):
@@ -61,7 +69,7 @@ Frame = collections.namedtuple('Frame', 'received stamp_ns message')
 CameraInput = collections.namedtuple('CameraInput', 'name frames calibrations image_size arrivals subpixel')
 CameraInput.__doc__ = """What the bag holds of one camera: frames [Frame] in recorded order; the
 calibrations recorded [Calibration]; the image size (camera_info's, or None); arrivals {stamp ns:
-when the live transformer's first pose of that frame was recorded}; subpixel (marker_corners, not
+when the live transformer's last pose of that frame was recorded}; subpixel (marker_corners, not
 positions_stamped)."""
 
 
@@ -88,39 +96,6 @@ def _stamp_ns(data):
     return int(secs) * 1000000000 + int(nsecs)
 
 
-def read_cameras(bag, names):
-    """[CameraInput] of the cameras `names` from an open rosbag.Bag; ReprocessError for a camera whose
-    tracker output is not in it."""
-    topics = bag.get_type_and_topic_info().topics
-    inputs = []
-    for name in names:
-        corners, positions = '/%s/%s' % (name, CORNERS_TOPIC), '/%s/%s' % (name, POSITIONS_TOPIC)
-        if corners in topics and topics[corners].msg_type == CORNERS:
-            tracker, subpixel = corners, True
-        elif positions in topics and topics[positions].msg_type == POSITIONS:
-            tracker, subpixel = positions, False
-        else:
-            raise ReprocessError('the bag has no tracker output of %s (%s or %s): record with the recorder\'s default '
-                                 'summary topics, or give the arena description the experiment ran with'
-                                 % (name, corners, positions))
-        frames = [Frame(t.to_sec(), _message_stamp_ns(msg), msg) for _, msg, t in bag.read_messages(topics=[tracker])]
-        calibrations = [Calibration(t.to_sec(), msg.path, yaml.safe_load(msg.yaml) or {})
-                        for _, msg, t in bag.read_messages(topics=['/%s/calibration' % name])]
-        image_size = None
-        for _, msg, _ in bag.read_messages(topics=['/%s/camera/camera_info' % name]):
-            image_size = (msg.width, msg.height)
-            break
-        odometry = [t for t, entry in topics.items() if entry.msg_type == ODOMETRY
-                    and CAMERA_POSE_TOPIC.match(t) and CAMERA_POSE_TOPIC.match(t).group(1) == name]
-        arrivals = {}
-        for _, raw, t in (bag.read_messages(topics=odometry, raw=True) if odometry else ()):
-            stamp, received = _stamp_ns(raw[1]), t.to_sec()
-            if received > arrivals.get(stamp, -math.inf):
-                arrivals[stamp] = received
-        inputs.append(CameraInput(name, frames, calibrations, image_size, arrivals, subpixel))
-    return inputs
-
-
 def _message_stamp_ns(msg):
     if hasattr(msg, 'header'):
         return msg.header.stamp.to_nsec()
@@ -128,23 +103,71 @@ def _message_stamp_ns(msg):
     return int(data[0]) * 1000000000 + int(data[1]) if len(data) >= 2 else 0
 
 
-def tick_times(received, period, start, end):
-    """The times (s) of the fusion's ticks from `start` to `end`: where the live fusion's outputs were
-    recorded (each tick's outputs together, just after it; `received` their times), and in between,
-    wherever no output tells, every `period` on from the tick before."""
-    recorded = np.unique(np.asarray(received, np.float64))
-    if len(recorded):
+def tracker_topic(topics, name):
+    """(the topic of camera `name`'s tracker output in a bag of `topics` {topic: info}, whether it is
+    the sub-pixel one); ReprocessError when the bag has neither."""
+    corners, positions = '/%s/%s' % (name, CORNERS_TOPIC), '/%s/%s' % (name, POSITIONS_TOPIC)
+    if corners in topics and topics[corners].msg_type == CORNERS:
+        return corners, True
+    if positions in topics and topics[positions].msg_type == POSITIONS:
+        return positions, False
+    raise ReprocessError('the bag has no tracker output of %s (%s or %s): record with the recorder\'s default summary '
+                         'topics, or give the arena description the experiment ran with' % (name, corners, positions))
+
+
+def read_camera(bag, name, taken=None):
+    """The CameraInput of camera `name` from an open rosbag.Bag; `taken` {stamp ns: tick time}: when
+    the fusion took its frames (read_ticks), else when they are estimated to have reached it."""
+    topics = bag.get_type_and_topic_info().topics
+    tracker, subpixel = tracker_topic(topics, name)
+    frames = [Frame(t.to_sec(), _message_stamp_ns(msg), msg) for _, msg, t in bag.read_messages(topics=[tracker])]
+    calibrations = [Calibration(t.to_sec(), msg.path, yaml.safe_load(msg.yaml) or {})
+                    for _, msg, t in bag.read_messages(topics=['/%s/calibration' % name])]
+    image_size = next(((msg.width, msg.height) for _, msg, _ in
+                       bag.read_messages(topics=['/%s/camera/camera_info' % name])), None)
+    odometry = [t for t, entry in topics.items()
+                if entry.msg_type == ODOMETRY and CAMERA_POSE_TOPIC.match(t) and CAMERA_POSE_TOPIC.match(t).group(1) == name]
+    arrivals = {}
+    # The transformer sends a frame's poses one after another, then the frame to the fusion.
+    for _, raw, t in (bag.read_messages(topics=odometry, raw=True) if odometry and not taken else ()):
+        stamp, received = _stamp_ns(raw[1]), t.to_sec()
+        if received > arrivals.get(stamp, -math.inf):
+            arrivals[stamp] = received
+    return CameraInput(name, frames, calibrations, image_size, dict(arrivals, **(taken or {})), subpixel)
+
+
+def read_ticks(bag):
+    """([tick times], {camera: {stamp ns: the tick that took its frame}}) of the fusion's record of its
+    ticks in an open rosbag.Bag; ([], {}) without one."""
+    topics = bag.get_type_and_topic_info().topics
+    if TICKS_TOPIC not in topics or topics[TICKS_TOPIC].msg_type != FUSION_TICK:
+        return [], {}
+    times, taken = [], collections.defaultdict(dict)
+    for _, msg, _ in bag.read_messages(topics=[TICKS_TOPIC]):
+        tick = msg.header.stamp.to_sec()
+        times.append(tick)
+        for camera, stamp in zip(msg.cameras, msg.stamps):
+            taken[camera].setdefault(stamp.to_nsec(), tick)
+    return times, dict(taken)
+
+
+def tick_times(known, period, start, end, exact=True):
+    """The times (s) of the fusion's ticks from `start` to `end`: the `known` ones — the fusion's record
+    of its ticks (exact), or else the times its outputs were recorded (each tick's together, just after
+    it) —, and in between, wherever none is known, every `period` on from the tick before."""
+    recorded = np.unique(np.asarray(known, np.float64))
+    if len(recorded) and not exact:
         recorded = recorded[np.concatenate([[True], np.diff(recorded) > period / 3.0])]   # one per tick
     ticks, last = [], None
-    for known in list(recorded[(recorded >= start - period) & (recorded <= end)]) + [math.inf]:
-        time_ = start if last is None else last + period
-        while time_ < min(known - period / 2.0, end + period / 2.0):
-            ticks.append(time_)
-            time_ += period
-        if known == math.inf:
+    for tick in list(recorded[(recorded >= start - period) & (recorded <= end)]) + [math.inf]:
+        origin, n = (start, 0) if last is None else (last, 1)
+        while origin + n * period < min(tick - period / 2.0, end + period / 2.0):
+            ticks.append(origin + n * period)
+            n += 1
+        if tick == math.inf:
             break
-        ticks.append(float(known))
-        last = float(known)
+        ticks.append(float(tick))
+        last = float(tick)
     return np.array(ticks)
 
 
@@ -165,10 +188,12 @@ def calibrations_of(camera, directory, use_camera_pose, bag_path):
     return camera.calibrations
 
 
-Transformed = collections.namedtuple('Transformed', 'poses calibrations problems held')
-Transformed.__doc__ = """A camera's frames transformed: poses [(arrival, stamp ns, TagPoses,
-covariance 36)] of the frames with poses, in arrival order; calibrations [(time, Calibration,
-CameraGeometry)] in force; problems {kind: (count, an example)}; held (poses held back)."""
+Transformed = collections.namedtuple('Transformed', 'name frames arrivals stamps counts ids poses geometry '
+                                     'calibrations image_size problems')
+Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
+(recorded), arrivals (k,) s, stamps (k, 2) secs and nsecs, counts (k,) poses each, ids and poses
+(n,) and (n, 3) x, y, yaw of them all, geometry (k,) which calibration made them; calibrations
+[(time, Calibration, CameraGeometry)]; image_size; problems {kind: (count, an example)}."""
 
 
 def transform_camera(camera, calibrations, params):
@@ -187,7 +212,7 @@ def transform_camera(camera, calibrations, params):
     # A frame without a live pose (none confirmed then) arrives after the usual delay of the camera.
     delays = [camera.arrivals[f.stamp_ns] - f.received for f in camera.frames if f.stamp_ns in camera.arrivals]
     delay = float(np.median(delays)) if delays else 0.0
-    problems, held, out, which = {}, 0, [], 0
+    problems, rows, which = {}, [], 0
 
     def report(kind, text):
         count, example = problems.get(kind, (0, text))
@@ -206,24 +231,44 @@ def transform_camera(camera, calibrations, params):
         if problem:
             report(*problem)
             continue
-        poses, frame_held, frame_problems = transformer.poses(decoded, frame_size or image_size)
-        held += frame_held
+        poses, _, frame_problems = transformer.poses(decoded, frame_size or image_size)
         for problem in frame_problems:
             report(*problem)
         if poses:
-            arrival = camera.arrivals.get(frame.stamp_ns, frame.received + delay)
-            geometry = transformer.geometry
-            message = tag_poses_message(_time(decoded.secs, decoded.nsecs), 'odom', poses, geometry.planar)
-            out.append((arrival, frame.stamp_ns, message, geometry.covariance))
-    out.sort(key=lambda item: item[0])
-    return Transformed(out, geometries, problems, held)
+            rows.append((camera.arrivals.get(frame.stamp_ns, frame.received + delay), decoded.secs, decoded.nsecs,
+                         which, poses))
+    rows.sort(key=lambda row: row[0])
+    return Transformed(camera.name, len(camera.frames), np.array([r[0] for r in rows]),
+                       np.array([(r[1], r[2]) for r in rows], np.int64).reshape(-1, 2),
+                       np.array([len(r[4]) for r in rows], np.int64),
+                       np.array([p.tag_id for r in rows for p in r[4]], np.int64),
+                       np.array([(p.x, p.y, p.yaw) for r in rows for p in r[4]], np.float64).reshape(-1, 3),
+                       np.array([r[3] for r in rows], np.int64), geometries, image_size, problems)
+
+
+def _read_and_transform(bag_path, name, calibration_dir, params, taken):
+    """Transformed of camera `name` of the bag at `bag_path` (one process per camera)."""
+    import rosbag
+    with rosbag.Bag(bag_path) as bag:
+        camera = read_camera(bag, name, taken)
+    chosen = calibrations_of(camera, calibration_dir, params['use_camera_pose'], bag_path)
+    return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel))
 
 
 def _time(secs, nsecs=None):
     import genpy
-    if nsecs is None:
-        return genpy.Time.from_sec(secs)
-    return genpy.Time(secs, nsecs)
+    return genpy.Time.from_sec(max(secs, 0.0)) if nsecs is None else genpy.Time(int(secs), int(nsecs))
+
+
+def frame_poses_of(done):
+    """Yields (arrival, TagPoses, covariance 36) of a Transformed's frames, as its transformer sent them."""
+    ends = np.cumsum(done.counts)
+    for k in range(len(done.counts)):
+        rows = slice(ends[k] - done.counts[k], ends[k])
+        geometry = done.calibrations[done.geometry[k]][2]
+        poses = [(tag, x, y, yaw) for tag, (x, y, yaw) in zip(done.ids[rows].tolist(), done.poses[rows].tolist())]
+        yield (float(done.arrivals[k]), tag_poses_message(_time(*done.stamps[k]), 'odom', poses, geometry.planar),
+               geometry.covariance)
 
 
 def camera_odometry_bytes(message, covariance):
@@ -249,49 +294,107 @@ def fusion_of(settings, params, names):
     return config, FusionEngine.from_params(config, params)
 
 
-def fused_messages(config, engine, params, cameras, transformed, image_sizes, recorded, end, problems):
-    """Yields (time, topic, serialised Odometry) of the fused poses, tick after tick until `end` (ticks
-    where the live fusion's outputs were `recorded`: tick_times), as the fusion node computes them from
-    the transformed cameras' frames; what it refuses is counted in `problems` {kind: (count, an
-    example)}. Every frame is fused; ticks start at the first frame's arrival."""
-    period = 1.0 / config.frequency
+def fused_messages(config, engine, params, transformed, ticks, problems):
+    """Yields (time, topic, serialised Odometry) of the fused poses at `ticks` (tick_times), as the
+    fusion node computes them from the transformed cameras' frames, each at the first tick at or
+    after it reached the fusion; what it refuses is counted in `problems` {kind: (count, an
+    example)}."""
     names = [frames_topic(sensor.topic) for sensor in config.sensors]
     sensor_of = {name.strip('/').split('/')[0]: k for k, name in enumerate(names)}
     views = CameraViews(len(names), config.world_frame, params['view_margin'])
     stamps = StampCheck.from_params(params, simulated=True)
-    events = []     # (time, order, sensor, TagPoses or a view outline)
-    for index, (camera, done) in enumerate(zip(cameras, transformed)):
-        sensor = sensor_of[camera.name]
-        for time_, _, geometry in done.calibrations:
-            outline = geometry.camera.view(image_sizes[index])
-            events.append((time_, 0, sensor, view_message(_time(max(time_, 0.0)), 'odom', outline)))
-        events += [(arrival, 1, sensor, message) for arrival, _, message, _ in done.poses]
-    events.sort(key=lambda event: (event[0], event[1]))
-    if not any(event[1] == 1 for event in events):
-        return
-    first = next(event[0] for event in events if event[1] == 1)
-    position = 0
-    ticks = tick_times(recorded, period, first, max(end, events[-1][0]))
+    outlines, frames = [], []     # (time, sensor, view outline) and per camera its frames
+    for done in transformed:
+        sensor = sensor_of[done.name]
+        outlines += [(time_, sensor, view_message(_time(time_), 'odom', geometry.camera.view(done.image_size)))
+                     for time_, _, geometry in done.calibrations]
+        frames.append(((arrival, sensor, message) for arrival, message, _ in frame_poses_of(done)))
+    outlines.sort(key=lambda item: item[0])
+    incoming = heapq.merge(*frames, key=lambda item: item[0])
+    waiting = next(incoming, None)
     for tick in ticks:
+        while outlines and outlines[0][0] <= tick:
+            _, sensor, outline = outlines.pop(0)
+            views.update(sensor, outline, 'view of ' + names[sensor])
         due = []
-        while position < len(events) and events[position][0] <= tick:
-            _, kind, sensor, message = events[position]
-            if kind == 0:
-                views.update(sensor, message, 'view of ' + names[sensor])
-            else:
-                due.append((sensor, message))
-            position += 1
-        estimates, tick_problems = fuse_tick(engine, due, tick, stamps, views, names)
+        while waiting is not None and waiting[0] <= tick:
+            due.append(waiting[1:])
+            waiting = next(incoming, None)
+        estimates, tick_problems = fuse_tick(engine, due, float(tick), stamps, views, names)
         for kind, text in tick_problems:
             count, example = problems.get(kind, (0, text))
             problems[kind] = (count + 1, example)
         if estimates:
             for estimate, data in zip(estimates, fused_odometry_bytes(config, estimates)):
-                yield tick, '/epuck_%d/odometry/filtered' % estimate.tag_id, data
+                yield float(tick), '/epuck_%d/odometry/filtered' % estimate.tag_id, data
+
+
+def _fuse_into(connection, config, engine, params, transformed, ticks):
+    """The fusion's process: fused_messages sent on `connection` in batches, then its problems."""
+    try:
+        problems, batch = {}, []
+        for item in fused_messages(config, engine, params, transformed, ticks, problems):
+            batch.append(item)
+            if len(batch) >= BATCH:
+                connection.send(('poses', batch))
+                batch = []
+        connection.send(('poses', batch))
+        connection.send(('end', problems))
+    except Exception as error:     # said in the writing process, which then stops
+        connection.send(('error', '%s: %s' % (type(error).__name__, error)))
+    finally:
+        connection.close()
+
+
+def _received(connection, problems):
+    """Yields the (time, topic, data) the fusion's process sends; its problems into `problems`."""
+    while True:
+        try:
+            kind, value = connection.recv()
+        except EOFError:
+            raise ReprocessError('the fusion\'s process ended without finishing')
+        if kind == 'poses':
+            for item in value:
+                yield item
+        elif kind == 'end':
+            problems.update(value)
+            return
+        else:
+            raise ReprocessError('the fusion failed: %s' % value)
 
 
 def made_again(topic):
     return any(pattern.match(topic) for pattern in MADE_AGAIN) or topic.endswith(_MADE_AGAIN_SUFFIXES)
+
+
+def _raw(msg):
+    """rosbag's raw form of a message."""
+    buffer = io.BytesIO()
+    msg.serialize(buffer)
+    return msg._type, buffer.getvalue(), msg._md5sum, None, type(msg)
+
+
+def _calibration_messages(transformed, calibration_class):
+    """(time, topic, raw message, connection header) of every camera's calibration and view, each
+    latched, in time order."""
+    items = []
+    for done in transformed:
+        for time_, calibration, geometry in done.calibrations:
+            message = calibration_class(path=calibration.path, yaml=yaml.safe_dump(calibration.values,
+                                                                                  default_flow_style=None))
+            message.header.stamp = _time(time_)
+            view = view_message(_time(time_), 'odom', geometry.camera.view(done.image_size))
+            for topic, msg in (('/%s/calibration' % done.name, message), ('/%s/view' % done.name, view)):
+                header = dict(LATCHED, topic=topic, type=msg._type, md5sum=msg._md5sum, message_definition=msg._full_text)
+                items.append((max(time_, 0.0), topic, _raw(msg), header))
+    return sorted(items, key=lambda item: item[0])
+
+
+def _pose_messages(done, odometry):
+    """(time, topic, raw message, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival order."""
+    for arrival, message, covariance in frame_poses_of(done):
+        for tag, data in zip(message.tags, camera_odometry_bytes(message, covariance)):
+            yield arrival, '/%s/epuck_%d/odom' % (done.name, tag.id), (ODOMETRY, data, odometry._md5sum, None, odometry), None
 
 
 Summary = collections.namedtuple('Summary', 'output frames fused problems seconds')
@@ -302,7 +405,8 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
     """Re-processes the summary bag at `bag_path` for the cameras `names` (the arena description's, in
     its order); writes the new bag (output_path) through BAG.active, renamed when complete. Summary:
     its path, frames per camera, fused poses written, problems {camera or 'fusion': {kind: (count,
-    example)}}, seconds taken. ReprocessError for what cannot be done."""
+    example)}}, seconds taken. ReprocessError for what cannot be done. The cameras are transformed in
+    processes of their own, and the fusion runs in one while this one writes."""
     import genpy
     import rosbag
     from nav_msgs.msg import Odometry
@@ -316,85 +420,58 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
         source = rosbag.Bag(bag_path)
     except (rosbag.ROSBagException, OSError) as error:
         raise ReprocessError('%s: not a readable bag (%s); a .bag.active file must be reindexed first' % (bag_path, error))
+    config, engine = fusion_of(fusion_settings, fusion_params, names)
+    context = multiprocessing.get_context('fork')
     with source:
-        cameras = read_cameras(source, names)
-        end = source.get_end_time()
         topics = source.get_type_and_topic_info().topics
-        fused_topics = [t for t in topics if FUSED_TOPIC.match(t)]
-        fused_times = [t.to_sec() for _, _, t in source.read_messages(topics=fused_topics, raw=True)] \
-            if fused_topics else []
-        say('read %s: %s' % (bag_path, ', '.join('%s %d frames' % (c.name, len(c.frames)) for c in cameras)))
-        transformed = []
-        for camera in cameras:
-            chosen = calibrations_of(camera, calibration_dir, transformer_params['use_camera_pose'], bag_path)
-            params = dict(transformer_params, subpixel_corners=camera.subpixel)
-            transformed.append(transform_camera(camera, chosen, params))
-            say('%s: %d frames transformed with %s' % (camera.name, len(camera.frames), chosen[-1].path))
-        config, engine = fusion_of(fusion_settings, fusion_params, names)
-        image_sizes = [c.image_size or (transformer_params['image_width'], transformer_params['image_height'])
-                       for c in cameras]
-        fusion_problems = {}
-        written = 0
-        fused = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry), None, None) for t, topic, data in
-                 fused_messages(config, engine, fusion_params, cameras, transformed, image_sizes, fused_times, end,
-                                fusion_problems))
-        new = heapq.merge(_calibration_messages(cameras, transformed, CalibrationFile, image_sizes), fused,
-                          *[_pose_messages(camera.name, done, Odometry) for camera, done in zip(cameras, transformed)],
-                          key=lambda item: item[0])
+        for name in names:
+            tracker_topic(topics, name)
+        end = source.get_end_time()
+        known, taken = read_ticks(source)
+        exact = bool(known)
+        if not exact:      # a bag recorded before the fusion recorded its ticks: when its outputs were recorded
+            fused_topics = [t for t in topics if FUSED_TOPIC.match(t)]
+            known = [t.to_sec() for _, _, t in source.read_messages(topics=fused_topics, raw=True)] if fused_topics else []
+        workers = max(1, min(len(names), os.cpu_count() or 1))
+        with concurrent.futures.ProcessPoolExecutor(workers, context) as pool:
+            jobs = [pool.submit(_read_and_transform, bag_path, name, calibration_dir, transformer_params,
+                                taken.get(name)) for name in names]
+            transformed = [job.result() for job in jobs]
+        arrivals = [done.arrivals for done in transformed if len(done.arrivals)]
+        ticks = tick_times(known, 1.0 / config.frequency, min(a[0] for a in arrivals),
+                           max([end] + [a[-1] for a in arrivals]), exact) if arrivals else []
+        for done in transformed:
+            say('%s: %d frames transformed with %s' % (done.name, done.frames, done.calibrations[-1][1].path))
+        receiving, sending = context.Pipe(duplex=False)
+        fusion = context.Process(target=_fuse_into, args=(sending, config, engine, fusion_params, transformed, ticks),
+                                 daemon=True)
+        fusion.start()
+        sending.close()
+        fusion_problems, written = {}, 0
+        fused = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry), None)
+                 for t, topic, data in _received(receiving, fusion_problems))
+        new = heapq.merge(iter(_calibration_messages(transformed, CalibrationFile)), fused,
+                          *[_pose_messages(done, Odometry) for done in transformed], key=lambda item: item[0])
+        kept = [t for t in topics if not made_again(t)]
         old = ((t.to_sec(), topic, raw, header, t) for topic, raw, t, header in
-               source.read_messages(raw=True, return_connection_header=True) if not made_again(topic))
+               source.read_messages(topics=kept, raw=True, return_connection_header=True))
         partial = target + '.active'
         try:
             with rosbag.Bag(partial, 'w') as out:
                 for item in heapq.merge(old, new, key=lambda item: item[0]):
-                    seconds, topic, raw, header, stamp = item
-                    out.write(topic, raw, stamp if stamp is not None else _bag_time(seconds, genpy), raw=True,
-                              connection_header=header)
-                    written += topic.startswith('/epuck_')
+                    stamp = item[4] if len(item) > 4 else genpy.Time.from_sec(max(item[0], 0.0))
+                    out.write(item[1], item[2], stamp, raw=True, connection_header=item[3])
+                    written += item[1].startswith('/epuck_')
             os.replace(partial, target)
         finally:
+            fusion.join(5.0)
+            if fusion.is_alive():
+                fusion.terminate()
+            receiving.close()
             if os.path.exists(partial):
                 os.remove(partial)
-    problems = {c.name: t.problems for c, t in zip(cameras, transformed) if t.problems}
+    problems = {done.name: done.problems for done in transformed if done.problems}
     if fusion_problems:
         problems['fusion'] = fusion_problems
-    return Summary(target, {c.name: len(c.frames) for c in cameras}, written, problems, time.monotonic() - began)
-
-
-def _bag_time(seconds, genpy):
-    return genpy.Time.from_sec(max(seconds, 0.0))
-
-
-def _raw(msg):
-    """rosbag's raw form of a message."""
-    import io
-    buffer = io.BytesIO()
-    msg.serialize(buffer)
-    return msg._type, buffer.getvalue(), msg._md5sum, None, type(msg)
-
-
-def _calibration_messages(cameras, transformed, calibration_class, image_sizes):
-    """(time, topic, raw message, connection header, None) of every camera's calibration and view, each
-    latched, in time order."""
-    items = []
-    for camera, done, size in zip(cameras, transformed, image_sizes):
-        for time_, calibration, geometry in done.calibrations:
-            stamp = _time(max(time_, 0.0))
-            message = calibration_class(path=calibration.path, yaml=yaml.safe_dump(calibration.values,
-                                                                                  default_flow_style=None))
-            message.header.stamp = stamp
-            view = view_message(stamp, 'odom', geometry.camera.view(size))
-            for topic, msg in (('/%s/calibration' % camera.name, message), ('/%s/view' % camera.name, view)):
-                header = dict(LATCHED, topic=topic, type=msg._type, md5sum=msg._md5sum,
-                              message_definition=msg._full_text, callerid='/reprocess')
-                items.append((max(time_, 0.0), topic, _raw(msg), header, None))
-    return sorted(items, key=lambda item: item[0])
-
-
-def _pose_messages(name, done, odometry):
-    """(time, topic, raw message, None, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival
-    order."""
-    for arrival, _, message, covariance in done.poses:
-        for tag, data in zip(message.tags, camera_odometry_bytes(message, covariance)):
-            yield arrival, '/%s/epuck_%d/odom' % (name, tag.id), (ODOMETRY, data, odometry._md5sum, None, odometry), \
-                None, None
+    return Summary(target, {done.name: done.frames for done in transformed}, written, problems,
+                   time.monotonic() - began)

@@ -1,7 +1,7 @@
 """A summary bag of a simulated experiment without images (no rendering, so minutes of experiment in
 seconds), for the re-processing's tests and benchmark: per camera of the arena description its
 tracker/marker_corners at 15 fps — the true corners of every tag it sees whole, with the trackers'
-corner noise, stamped at the capture time and recorded `latency` later —, camera/camera_info and the
+corner noise, stamped at the capture time and recorded `latency` (and up to 10 ms) later —, camera/camera_info and the
 calibration a perfect board calibration gives (latched, at the start); with `images`, two 60 kB
 compressed images a second per camera, the size the recorder's are. Nothing is fused: re-processing
 the bag makes the fused poses. The ground truth at every frame comes back."""
@@ -58,7 +58,6 @@ def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 
             if frame:
                 scene.step(1.0 / RATE)
             stamp = genpy.Time.from_sec(start + frame / RATE)
-            received = genpy.Time.from_sec(start + frame / RATE + latency)
             truth = scene.ground_truth(cameras)
             stamps.append(stamp.to_sec())
             for tag in truth:
@@ -70,6 +69,7 @@ def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 
                 message = MarkerCorners(width=camera.width, height=camera.height, ids=[t.tag_id for t in seen],
                                         corners=corners.ravel().tolist())
                 message.header.stamp, message.header.frame_id = stamp, camera.name
+                received = genpy.Time.from_sec(start + frame / RATE + latency + rng.uniform(0.0, 0.01))
                 bag.write('/%s/tracker/marker_corners' % camera.name, message, received)
                 info = CameraInfo(width=camera.width, height=camera.height, P=list(camera.info['P']))
                 info.header = message.header

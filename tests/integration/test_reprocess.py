@@ -1,0 +1,172 @@
+"""Re-processing a recorded experiment: an experiment recorded (recorder) with camera 1 calibrated
+5 mm wrong, re-fused (reprocess.launch) with the calibration in force — the recorded poses come back
+— and with the right one — camera 1 and the fused poses as accurate as the other cameras'."""
+import math
+import os
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import ORIGIN_ARG
+from ros_helpers import wait_for_log
+from tycho_common.probe import SimClock, TopicRecorder
+from tycho_common.processes import stop_group
+from tycho_sim.evaluation import TruthTrack, camera_errors, fused_errors, p95, rmse, truth_by_stamp
+
+pytestmark = pytest.mark.integration
+ROBOTS = 8
+CAMERAS = ['camera_%d' % i for i in range(3)]
+SHIFT = 0.005      # m: camera 1's calibration is this far off in x
+
+
+def bag_odometry(path):
+    """({camera: {tag: [Odometry]}}, {tag: [fused Odometry]}, {topic: [(record time, msg)]} of the
+    calibrations) of a summary bag."""
+    import rosbag
+    from tycho_common.bags import CAMERA_POSE_TOPIC, FUSED_TOPIC
+    cameras, fused, calibrations = {}, {}, {}
+    with rosbag.Bag(path) as bag:
+        for topic, msg, t in bag.read_messages():
+            own, together = CAMERA_POSE_TOPIC.match(topic), FUSED_TOPIC.match(topic)
+            if own:
+                cameras.setdefault(own.group(1), {}).setdefault(int(own.group(2)), []).append(msg)
+            elif together:
+                fused.setdefault(int(together.group(1)), []).append(msg)
+            elif topic.endswith('/calibration'):
+                calibrations.setdefault(topic, []).append(msg)
+    return cameras, fused, calibrations
+
+
+def keyed(messages, start=0):
+    """{(tag, stamp ns): (x, y, yaw)} of {tag: [Odometry]} stamped from `start` (ns) on."""
+    from tycho_common.odometry import yaw_of
+    return {(tag, m.header.stamp.to_nsec()): (m.pose.pose.position.x, m.pose.pose.position.y, yaw_of(m.pose.pose.orientation))
+            for tag, msgs in messages.items() for m in msgs if m.header.stamp.to_nsec() >= start}
+
+
+def first_frame(path):
+    """The stamp (ns) of the last camera's first tracker frame in the bag at `path`."""
+    import rosbag
+    firsts = {}
+    with rosbag.Bag(path) as bag:
+        for topic, msg, _ in bag.read_messages(topics=['/%s/tracker/marker_corners' % name for name in CAMERAS]):
+            firsts.setdefault(topic, msg.header.stamp.to_nsec())
+    return max(firsts.values())
+
+
+def accuracy(path, truth):
+    """({camera: p95 of its poses' position error, mm}, fused RMSE mm) of a summary bag."""
+    cameras, fused, _ = bag_odometry(path)
+    table = truth_by_stamp(truth)
+    per_camera = {name: p95(camera_errors(cameras.get(name, {}), table)[0]) * 1e3 for name in CAMERAS}
+    errors = [e for tag, msgs in fused.items() for _, e, _ in fused_errors(msgs, TruthTrack(truth[tag]))]
+    return per_camera, rmse(errors) * 1e3
+
+
+def reprocessed(launch, bag, **args):
+    """Runs reprocess.launch on `bag` to its end; its log."""
+    process = launch.start('tycho_launchers', 'reprocess.launch', bag=bag, last_tag=ROBOTS - 1, **args)
+    process.wait(300)
+    return open(process.log_path).read()
+
+
+@pytest.fixture(scope='module')
+def wrong_calibration(calibration_dir, tmp_path_factory):
+    """The simulated cameras' calibration with camera 1's position SHIFT off in x."""
+    directory = str(tmp_path_factory.mktemp('wrong_calibration'))
+    for name in os.listdir(calibration_dir):
+        shutil.copy(os.path.join(calibration_dir, name), directory)
+    path = os.path.join(directory, 'camera_1_transformer.yaml')
+    with open(path) as stream:
+        values = yaml.safe_load(stream)
+    values['camera_pose']['position'][0] += SHIFT
+    with open(path, 'w') as stream:
+        yaml.safe_dump(values, stream)
+    return directory
+
+
+def record_experiment(ros, launch, calibration, directory, seconds):
+    """Records an experiment of `seconds` simulated s with the simulated arena, the fusion and the
+    recorder, the cameras calibrated by `calibration`; (summary bag, {tag: [ground truth]})."""
+    from nav_msgs.msg import Odometry
+    from std_srvs.srv import Trigger
+    from tycho_msgs.msg import RecorderState
+    truth = TopicRecorder(ros, {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)})
+    states = TopicRecorder(ros, {'/recorder/state': RecorderState})
+    clock = SimClock(ros)
+    process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+                           last_tag=ROBOTS - 1, calibration_dir=calibration, arena_origin=ORIGIN_ARG,
+                           use_sim_time='true', real_time_factor=0.5, record='true', record_video='false',
+                           record_dir=directory, min_free_gb=0)
+    try:
+        states.wait_until(lambda m: m['/recorder/state'] and m['/recorder/state'][-1].state == 'idle', 120,
+                          'the recorder idle')
+        wait_for_log(process.log_path, 'fusion: %d tags' % ROBOTS, 120)
+        clock.wait_until(clock.now() + 3.0, timeout=120)       # every pipeline running
+        ros.wait_for_service('/recorder/start', 30)
+        assert ros.ServiceProxy('/recorder/start', Trigger)().success
+        states.wait_until(lambda m: m['/recorder/state'][-1].state == 'recording', 60, 'recording')
+        bag = states.get('/recorder/state')[-1].bags[0]
+        clock.sleep(seconds, timeout=20 * seconds)
+        assert ros.ServiceProxy('/recorder/stop', Trigger)().success
+        states.wait_until(lambda m: m['/recorder/state'][-1].state == 'idle', 60, 'the recording closed')
+    finally:
+        clock.stop()
+        recorded = truth.stop()
+        states.stop()
+        stop_group(process)
+    return bag, {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
+
+
+def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(ros, launch, calibration_dir,
+                                                                         wrong_calibration, tmp_path):
+    bag, truth = record_experiment(ros, launch, wrong_calibration, str(tmp_path), 12.0)
+    recorded_cameras, recorded_fused, _ = bag_odometry(bag)
+
+    # With the calibration in force (the bag's): the transformers' poses are the live ones, and the
+    # fused poses too, but where the live fusion took a frame a tick later than the bag says.
+    log = reprocessed(launch, bag)
+    same = bag[:-len('.bag')] + '-reprocessed.bag'
+    assert 'reprocess: wrote %s' % same in log, log[-3000:]
+    cameras, fused, calibrations = bag_odometry(same)
+    # rosbag subscribes to the topics one after another: a second from the recording's first frame on,
+    # the bag has every camera's poses.
+    start = first_frame(bag) + 1000000000
+    for name in CAMERAS:
+        live, again = keyed(recorded_cameras[name], start), keyed(cameras[name], start)
+        common = set(live) & set(again)
+        assert len(common) >= 0.99 * max(len(live), len(again)), name
+        assert max(max(abs(a - b) for a, b in zip(live[k], again[k])) for k in common) < 1e-9, name
+    live, again = keyed(recorded_fused, start), keyed(fused, start)
+    common = sorted(set(live) & set(again))
+    assert len(common) >= 0.98 * max(len(live), len(again))
+    differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
+    print('re-fused with the calibration in force: %d of %d recorded poses, %.2f %% within 0.1 mm, p99 %.3f mm, max '
+          '%.3f mm' % (len(common), len(live), 100.0 * np.mean(differences <= 1e-4), np.percentile(differences, 99) * 1e3,
+                       differences.max() * 1e3))
+    assert np.mean(differences <= 1e-4) >= 0.95 and np.median(differences) < 1e-6
+    recorded_calibration = yaml.safe_load(calibrations['/camera_1/calibration'][0].yaml)
+    assert recorded_calibration['camera_pose']['position'] == yaml.safe_load(
+        open(os.path.join(wrong_calibration, 'camera_1_transformer.yaml')))['camera_pose']['position']
+
+    # With the right calibration: camera 1 as accurate as the others, and the fused poses with it.
+    log = reprocessed(launch, bag, calibration_dir=calibration_dir)
+    corrected = bag[:-len('.bag')] + '-reprocessed-2.bag'          # the first is not written over
+    assert 'reprocess: wrote %s' % corrected in log, log[-3000:]
+    before, before_rmse = accuracy(bag, truth)
+    after, after_rmse = accuracy(corrected, truth)
+    print('p95 per camera (mm) recorded %s, fused RMSE %.2f mm; re-fused with the right calibration %s, %.2f mm'
+          % (before, before_rmse, after, after_rmse))
+    assert before['camera_1'] > 0.8 * SHIFT * 1e3 and before_rmse > 1.0
+    assert after['camera_1'] < 1.0 and after['camera_1'] < 1.5 * max(after['camera_0'], after['camera_2'])
+    assert after_rmse < 0.6
+    _, _, calibrations = bag_odometry(corrected)
+    assert calibrations['/camera_1/calibration'][0].path == os.path.join(calibration_dir, 'camera_1_transformer.yaml')
+
+
+def test_a_bag_that_cannot_be_reprocessed_is_one_line(launch, tmp_path):
+    log = reprocessed(launch, str(tmp_path / 'missing.bag'))
+    assert 'reprocess: %s: no such bag' % (tmp_path / 'missing.bag') in log
+    assert 'Traceback' not in log and not os.listdir(str(tmp_path))

@@ -51,6 +51,7 @@ LAUNCH_CONFIGURATIONS = [
     ('cropper_calibration.launch', ['camera:=sim']),
     ('aruco_record.launch', []),
     ('recalibration.launch', ['camera:=camera_1']),
+    ('reprocess.launch', ['bag:=/tmp/x.bag', 'id_confirmation:=false']),
     ('sim_arena.launch', ['scenario:=checkerboard', 'checkerboard_camera:=camera_0', 'camera_info_dir:=/tmp/c']),
 ]
 

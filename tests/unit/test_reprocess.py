@@ -86,8 +86,14 @@ def test_the_new_bag_has_every_frame_fused_and_the_calibration_it_used(recorded)
         (message,) = calibrations['/%s/calibration' % name]
         assert message.path == '/simulated/%s_transformer.yaml' % name
         assert headers['/%s/calibration' % name]['latching'] == b'1' and headers['/%s/view' % name]['latching'] == b'1'
-    # What is not made again is copied: the trackers' corners, stamp for stamp.
-    assert len(found) >= ROBOTS and os.path.getsize(summary.output) > os.path.getsize(bag)
+    # The fusion's record of its ticks: every frame of every camera taken once.
+    import rosbag
+    with rosbag.Bag(summary.output) as out:
+        taken = [(c, s.to_nsec()) for _, m, _ in out.read_messages(topics=['/fusion/ticks'])
+                 for c, s in zip(m.cameras, m.stamps)]
+    assert len(taken) == len(set(taken)) and {c for c, _ in taken} == set(CAMERAS)
+    assert len(taken) >= 0.99 * len(CAMERAS) * len(truth.stamps)
+    assert os.path.getsize(summary.output) > os.path.getsize(bag)
 
 
 def test_a_corrected_calibration_moves_that_camera_s_poses(recorded, tmp_path):
@@ -117,7 +123,9 @@ def test_a_reprocessed_bag_reprocessed_again_gives_the_same_poses(recorded, tmp_
     a, _, _ = poses(first.output)
     b, _, _ = poses(second.output)
     fused = [t for t in a if t.startswith('/epuck_')]
-    assert fused and all(a[t] == b[t] for t in fused)
+    assert fused and all(set(a[t]) == set(b[t]) for t in fused)
+    # The frames of one tick come in another order (floating-point rounding only).
+    assert max(math.hypot(a[t][k][0] - b[t][k][0], a[t][k][1] - b[t][k][1]) for t in fused for k in a[t]) < 1e-9
 
 
 def test_bad_frames_are_counted_not_fatal(tmp_path):

@@ -31,6 +31,7 @@ import io
 import math
 import multiprocessing
 import os
+import re
 import time
 
 import numpy as np
@@ -43,17 +44,17 @@ from tycho_common.positions import CORNERS_TOPIC, POSITIONS_TOPIC, MalformedPosi
 from tycho_fusion.config import FusionConfigError, camera_inputs, frames_topic, fusion_config
 from tycho_fusion.engine import FusionEngine
 from tycho_fusion.intake import CameraViews, fuse_tick
-from tycho_fusion.output import fused_odometry_bytes
+from tycho_fusion.output import fused_odometry_bytes, split_stamps
 from tycho_fusion.serialise import ODOMETRY_DOUBLES, odometry_bytes_batch
 from tycho_transformer.calibration import calibration_file, read_calibration_file
 from tycho_transformer.transform import CalibrationError
 from tycho_transformer.transformer import FrameTransformer, camera_geometry, keys_in_force
 
 FUSIONS = ('builtin',)
-MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC)
+TICKS_TOPIC, FUSION_TICK = '/fusion/ticks', 'tycho_msgs/FusionTick'
+MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC, re.compile('^%s$' % TICKS_TOPIC))
 _MADE_AGAIN_SUFFIXES = ('/tag_poses', '/view')
 ODOMETRY, CORNERS, POSITIONS = 'nav_msgs/Odometry', 'tycho_msgs/MarkerCorners', 'std_msgs/UInt32MultiArray'
-TICKS_TOPIC, FUSION_TICK = '/fusion/ticks', 'tycho_msgs/FusionTick'
 LATCHED = {'latching': '1', 'callerid': '/reprocess'}
 BATCH = 512        # fused poses sent at once from the fusion's process to the writing one
 
@@ -133,7 +134,8 @@ def read_camera(bag, name, taken=None):
         stamp, received = _stamp_ns(raw[1]), t.to_sec()
         if received > arrivals.get(stamp, -math.inf):
             arrivals[stamp] = received
-    return CameraInput(name, frames, calibrations, image_size, dict(arrivals, **(taken or {})), subpixel)
+    arrivals.update(taken or {})
+    return CameraInput(name, frames, calibrations, image_size, arrivals, subpixel)
 
 
 def read_ticks(bag):
@@ -271,6 +273,12 @@ def frame_poses_of(done):
                geometry.covariance)
 
 
+def _frames_of_sensor(done, sensor):
+    """Yields (arrival, sensor, TagPoses) of a Transformed's frames."""
+    for arrival, message, _ in frame_poses_of(done):
+        yield arrival, sensor, message
+
+
 def camera_odometry_bytes(message, covariance):
     """The serialised /<camera>/epuck_<j>/odom messages of one frame's TagPoses, as the transformer
     publishes them (tycho_common.odometry.planar_odometry: the pose, its covariance, no twist)."""
@@ -298,9 +306,12 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
     """Yields (time, topic, serialised Odometry) of the fused poses at `ticks` (tick_times), as the
     fusion node computes them from the transformed cameras' frames, each at the first tick at or
     after it reached the fusion; what it refuses is counted in `problems` {kind: (count, an
-    example)}."""
+    example)}; and (time, TICKS_TOPIC, serialised FusionTick) of every tick, as the node records it."""
+    import genpy
+    from tycho_msgs.msg import FusionTick
     names = [frames_topic(sensor.topic) for sensor in config.sensors]
-    sensor_of = {name.strip('/').split('/')[0]: k for k, name in enumerate(names)}
+    camera_of = [name.strip('/').split('/')[0] for name in names]
+    sensor_of = {camera: k for k, camera in enumerate(camera_of)}
     views = CameraViews(len(names), config.world_frame, params['view_margin'])
     stamps = StampCheck.from_params(params, simulated=True)
     outlines, frames = [], []     # (time, sensor, view outline) and per camera its frames
@@ -308,7 +319,7 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
         sensor = sensor_of[done.name]
         outlines += [(time_, sensor, view_message(_time(time_), 'odom', geometry.camera.view(done.image_size)))
                      for time_, _, geometry in done.calibrations]
-        frames.append(((arrival, sensor, message) for arrival, message, _ in frame_poses_of(done)))
+        frames.append(_frames_of_sensor(done, sensor))
     outlines.sort(key=lambda item: item[0])
     incoming = heapq.merge(*frames, key=lambda item: item[0])
     waiting = next(incoming, None)
@@ -321,6 +332,9 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
             due.append(waiting[1:])
             waiting = next(incoming, None)
         estimates, tick_problems = fuse_tick(engine, due, float(tick), stamps, views, names)
+        record = FusionTick(cameras=[camera_of[sensor] for sensor, _ in due], stamps=[msg.header.stamp for _, msg in due])
+        record.header.stamp = genpy.Time(*split_stamps([tick])[0])
+        yield float(tick), TICKS_TOPIC, _raw(record)[1]
         for kind, text in tick_problems:
             count, example = problems.get(kind, (0, text))
             problems[kind] = (count + 1, example)
@@ -410,7 +424,7 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
     import genpy
     import rosbag
     from nav_msgs.msg import Odometry
-    from tycho_msgs.msg import CalibrationFile
+    from tycho_msgs.msg import CalibrationFile, FusionTick
     began = time.monotonic()
     say = progress or (lambda text: None)
     if not os.path.isfile(bag_path):
@@ -448,7 +462,8 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
         fusion.start()
         sending.close()
         fusion_problems, written = {}, 0
-        fused = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry), None)
+        fused = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry) if topic != TICKS_TOPIC else
+                  (FUSION_TICK, data, FusionTick._md5sum, None, FusionTick), None)
                  for t, topic, data in _received(receiving, fusion_problems))
         new = heapq.merge(iter(_calibration_messages(transformed, CalibrationFile)), fused,
                           *[_pose_messages(done, Odometry) for done in transformed], key=lambda item: item[0])
@@ -461,7 +476,7 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
                 for item in heapq.merge(old, new, key=lambda item: item[0]):
                     stamp = item[4] if len(item) > 4 else genpy.Time.from_sec(max(item[0], 0.0))
                     out.write(item[1], item[2], stamp, raw=True, connection_header=item[3])
-                    written += item[1].startswith('/epuck_')
+                    written += FUSED_TOPIC.match(item[1]) is not None
             os.replace(partial, target)
         finally:
             fusion.join(5.0)

@@ -165,3 +165,33 @@ def test_poses_that_are_not_finite_or_absurd_are_left_out():
     monitor.add_frame('b', 1.0, {1: (0.1, 0.2), 2: (0.0, 0.0), 3: (1e300, 0.0)})
     fits, errors = monitor.estimate()
     assert [f.count for f in fits] == [1] and all(np.isfinite(e.offset).all() for e in errors.values())
+
+
+def test_a_window_read_while_matches_are_added_is_never_torn():
+    # The node adds matches from its subscribers' threads while its timer reads the window: without the
+    # window's lock, most reads here join points and differences of different matches.
+    import sys
+    import threading
+    window = PairWindow(0.05)
+    stop, torn = threading.Event(), []
+
+    def add():
+        stamp, k = 0.0, 0
+        while not stop.is_set():
+            stamp, k = stamp + 0.001, k % 7 + 1
+            window.add(stamp, np.zeros((k, 2)), np.ones((k, 2)))
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    writer = threading.Thread(target=add)
+    writer.start()
+    try:
+        for _ in range(5000):
+            points, differences = window.arrays()
+            if len(points) != len(differences):
+                torn.append((len(points), len(differences)))
+    finally:
+        stop.set()
+        writer.join()
+        sys.setswitchinterval(interval)
+    assert not torn

@@ -13,6 +13,7 @@ the same tag interpolated between the two frames around it.
 """
 import collections
 import math
+import threading
 
 import numpy as np
 
@@ -97,31 +98,39 @@ def _ordered(camera, other, points, differences):
 
 class PairWindow(object):
     """The matches of one pair of cameras over the last `window` s; arrays() are joined once for all
-    the readers of a window until it changes."""
+    the readers of a window until it changes. Safe to add from one thread while another reads (the
+    node's subscribers and its timer)."""
 
     def __init__(self, window):
         self.window = window
         self.entries = collections.deque()     # (stamp, points, differences)
         self.count = 0
         self.joined = None
+        self.lock = threading.Lock()
 
     def add(self, stamp, points, differences):
-        self.entries.append((stamp, points, differences))
-        self.count += len(points)
-        self.joined = None
-        self.trim(stamp)
+        with self.lock:
+            self.entries.append((stamp, points, differences))
+            self.count += len(points)
+            self.joined = None
+            self._trim(stamp)
 
     def trim(self, now):
+        with self.lock:
+            self._trim(now)
+
+    def _trim(self, now):
         while self.entries and (self.entries[0][0] < now - self.window or self.count > MAX_MATCHES):
             self.count -= len(self.entries.popleft()[1])
             self.joined = None
 
     def arrays(self):
         """(points (n, 2), differences (n, 2)) of the window."""
-        if self.joined is None:
-            self.joined = ((np.concatenate([e[1] for e in self.entries]), np.concatenate([e[2] for e in self.entries]))
-                           if self.entries else (np.zeros((0, 2)), np.zeros((0, 2))))
-        return self.joined
+        with self.lock:
+            if self.joined is None:
+                self.joined = ((np.concatenate([e[1] for e in self.entries]), np.concatenate([e[2] for e in self.entries]))
+                               if self.entries else (np.zeros((0, 2)), np.zeros((0, 2))))
+            return self.joined
 
 
 def fit_pair(first, second, points, differences):

@@ -7,12 +7,11 @@ camera in about 70 % of its frames, with the views), analysed by `rosrun tycho_a
 """
 import argparse
 import os
-import resource
-import subprocess
 import tempfile
-import time
 
 import numpy as np
+
+from child_cost import run_timed
 
 
 def write_bags(directory, count, seconds):
@@ -50,13 +49,9 @@ def main():
     with tempfile.TemporaryDirectory(prefix='tycho-aruco-bench-') as directory:
         write_bags(directory, args.bags, args.seconds)
         size = sum(os.path.getsize(os.path.join(directory, n)) for n in os.listdir(directory))
-        before, wall = resource.getrusage(resource.RUSAGE_CHILDREN), time.time()
-        subprocess.run(['rosrun', 'tycho_aruco', 'aruco_analysis.py', directory], check=True,
-                       stdout=subprocess.DEVNULL)
-        wall, after = time.time() - wall, resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+        cost = run_timed(['rosrun', 'tycho_aruco', 'aruco_analysis.py', directory])
         print('%d bags of %g s (%.0f MB): analysis %.1f s wall, %.1f s CPU (%.1f s per bag); peak RSS %.0f MB'
-              % (args.bags, args.seconds, size / 1e6, wall, cpu, wall / args.bags, after.ru_maxrss / 1024.0))
+              % (args.bags, args.seconds, size / 1e6, cost.wall, cost.cpu, cost.wall / args.bags, cost.peak_mb))
 
 
 if __name__ == '__main__':

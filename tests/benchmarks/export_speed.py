@@ -8,12 +8,11 @@ second of 60 kB), for CSV and Parquet.
 """
 import argparse
 import os
-import resource
-import subprocess
 import tempfile
-import time
 
 import numpy as np
+
+from child_cost import run_timed
 
 
 def write_bag(path, seconds, robots):
@@ -56,16 +55,12 @@ def main():
         path = os.path.join(directory, 'tycho-experiment-20261220-120000-summary.bag')
         write_bag(path, args.seconds, args.robots)
         for fmt in ('csv', 'parquet'):
-            before, wall = resource.getrusage(resource.RUSAGE_CHILDREN), time.time()
-            subprocess.run(['rosrun', 'tycho_recorder', 'export', path, '--quiet', '--format', fmt, '--camera-poses'],
-                           check=True, stdout=subprocess.DEVNULL)
-            wall, after = time.time() - wall, resource.getrusage(resource.RUSAGE_CHILDREN)
-            cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+            cost = run_timed(['rosrun', 'tycho_recorder', 'export', path, '--quiet', '--format', fmt, '--camera-poses'])
             outputs = sum(os.path.getsize(os.path.join(directory, n)) for n in os.listdir(directory)
                           if n.endswith('.' + fmt))
             print('%g s bag (%.0f MB, %d robots), --format %s with --camera-poses: %.1f s wall, %.1f s CPU; tables '
-                  '%.0f MB; peak RSS %.0f MB' % (args.seconds, os.path.getsize(path) / 1e6, args.robots, fmt, wall, cpu,
-                                                 outputs / 1e6, after.ru_maxrss / 1024.0))
+                  '%.0f MB; peak RSS %.0f MB' % (args.seconds, os.path.getsize(path) / 1e6, args.robots, fmt, cost.wall,
+                                                 cost.cpu, outputs / 1e6, cost.peak_mb))
 
 
 if __name__ == '__main__':

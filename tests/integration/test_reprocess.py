@@ -125,8 +125,8 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(r
     bag, truth = record_experiment(ros, launch, wrong_calibration, str(tmp_path), 12.0)
     recorded_cameras, recorded_fused, _ = bag_odometry(bag)
 
-    # With the calibration in force (the bag's): the transformers' poses are the live ones, and the
-    # fused poses too, but where the live fusion took a frame a tick later than the bag says.
+    # With the calibration in force (the bag's): the transformers' and the fusion's poses are the live
+    # ones (each frame fused at the tick the fusion's record says took it).
     log = reprocessed(launch, bag)
     same = bag[:-len('.bag')] + '-reprocessed.bag'
     assert 'reprocess: wrote %s' % same in log, log[-3000:]
@@ -141,12 +141,12 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(r
         assert max(max(abs(a - b) for a, b in zip(live[k], again[k])) for k in common) < 1e-9, name
     live, again = keyed(recorded_fused, start), keyed(fused, start)
     common = sorted(set(live) & set(again))
-    assert len(common) >= 0.98 * max(len(live), len(again))
+    assert len(common) >= 0.99 * max(len(live), len(again))
     differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
     print('re-fused with the calibration in force: %d of %d recorded poses, %.2f %% within 0.1 mm, p99 %.3f mm, max '
           '%.3f mm' % (len(common), len(live), 100.0 * np.mean(differences <= 1e-4), np.percentile(differences, 99) * 1e3,
                        differences.max() * 1e3))
-    assert np.mean(differences <= 1e-4) >= 0.95 and np.median(differences) < 1e-6
+    assert differences.max() <= 1e-4
     recorded_calibration = yaml.safe_load(calibrations['/camera_1/calibration'][0].yaml)
     assert recorded_calibration['camera_pose']['position'] == yaml.safe_load(
         open(os.path.join(wrong_calibration, 'camera_1_transformer.yaml')))['camera_pose']['position']

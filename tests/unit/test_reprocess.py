@@ -185,8 +185,9 @@ def test_ticks_are_where_the_outputs_were_recorded_and_regular_between():
     assert np.all(np.diff(ticks) > period / 2.0) and np.all(np.diff(ticks) < 1.5 * period)
     assert ticks[-1] > 10.3 - period and ticks[-1] <= 10.3 + period / 2.0
     assert np.allclose(tick_times([], period, 5.0, 6.0), 5.0 + period * np.arange(31))
-    exact = tick_times([10.001, 10.0012, 10.0345], period, 10.001, 10.05)    # the fusion's record: as it is
-    assert list(exact[:3]) == [10.001, 10.0012, 10.0345] and len(exact) == 3
+    # The fusion's record: as it is (two ticks at one time: the fusion catching up), then regular.
+    exact = tick_times([10.0, 10.0, 10.0345], period, 10.0, 10.1)
+    assert list(exact[:3]) == [10.0, 10.0, 10.0345] and np.allclose(exact[3:], 10.0345 + period * np.arange(1, 3))
 
 
 def test_camera_poses_are_serialised_as_the_transformer_publishes_them():

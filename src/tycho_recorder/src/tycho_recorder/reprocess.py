@@ -67,11 +67,12 @@ Calibration = collections.namedtuple('Calibration', 'time path values')
 Calibration.__doc__ = """A calibration a camera's transformer used from `time` (s, the bag's clock):
 the file's path, its keys in force."""
 Frame = collections.namedtuple('Frame', 'received stamp_ns message')
-CameraInput = collections.namedtuple('CameraInput', 'name frames calibrations image_size arrivals subpixel')
+CameraInput = collections.namedtuple('CameraInput', 'name frames calibrations image_size arrivals taken subpixel')
 CameraInput.__doc__ = """What the bag holds of one camera: frames [Frame] in recorded order; the
 calibrations recorded [Calibration]; the image size (camera_info's, or None); arrivals {stamp ns:
-when the live transformer's last pose of that frame was recorded}; subpixel (marker_corners, not
-positions_stamped)."""
+when the frame reached the fusion: its tick, or when the live transformer's last pose of it was
+recorded}; taken {stamp ns: the index of the recorded tick that took it}; subpixel (marker_corners,
+not positions_stamped)."""
 
 
 def output_path(bag, given=''):
@@ -116,9 +117,10 @@ def tracker_topic(topics, name):
                          'topics, or give the arena description the experiment ran with' % (name, corners, positions))
 
 
-def read_camera(bag, name, taken=None):
-    """The CameraInput of camera `name` from an open rosbag.Bag; `taken` {stamp ns: tick time}: when
-    the fusion took its frames (read_ticks), else when they are estimated to have reached it."""
+def read_camera(bag, name, ticks=(), taken=None):
+    """The CameraInput of camera `name` from an open rosbag.Bag; `ticks` and `taken` {stamp ns: tick
+    index}: the fusion's record of when it took the camera's frames (read_ticks); without it, when
+    they reached the fusion is estimated."""
     topics = bag.get_type_and_topic_info().topics
     tracker, subpixel = tracker_topic(topics, name)
     frames = [Frame(t.to_sec(), _message_stamp_ns(msg), msg) for _, msg, t in bag.read_messages(topics=[tracker])]
@@ -134,31 +136,36 @@ def read_camera(bag, name, taken=None):
         stamp, received = _stamp_ns(raw[1]), t.to_sec()
         if received > arrivals.get(stamp, -math.inf):
             arrivals[stamp] = received
-    arrivals.update(taken or {})
-    return CameraInput(name, frames, calibrations, image_size, arrivals, subpixel)
+    taken = taken or {}
+    arrivals.update((stamp, ticks[index]) for stamp, index in taken.items())
+    return CameraInput(name, frames, calibrations, image_size, arrivals, taken, subpixel)
 
 
 def read_ticks(bag):
-    """([tick times], {camera: {stamp ns: the tick that took its frame}}) of the fusion's record of its
-    ticks in an open rosbag.Bag; ([], {}) without one."""
+    """([tick times], {camera: {stamp ns: the index of the tick that took its frame}}) of the fusion's
+    record of its ticks in an open rosbag.Bag (two ticks may have one time: a fusion catching up);
+    ([], {}) without one."""
     topics = bag.get_type_and_topic_info().topics
     if TICKS_TOPIC not in topics or topics[TICKS_TOPIC].msg_type != FUSION_TICK:
         return [], {}
     times, taken = [], collections.defaultdict(dict)
     for _, msg, _ in bag.read_messages(topics=[TICKS_TOPIC]):
-        tick = msg.header.stamp.to_sec()
-        times.append(tick)
+        times.append(msg.header.stamp.to_sec())
         for camera, stamp in zip(msg.cameras, msg.stamps):
-            taken[camera].setdefault(stamp.to_nsec(), tick)
+            taken[camera].setdefault(stamp.to_nsec(), len(times) - 1)
     return times, dict(taken)
 
 
 def tick_times(known, period, start, end, exact=True):
-    """The times (s) of the fusion's ticks from `start` to `end`: the `known` ones — the fusion's record
-    of its ticks (exact), or else the times its outputs were recorded (each tick's together, just after
-    it) —, and in between, wherever none is known, every `period` on from the tick before."""
+    """The times (s) of the fusion's ticks from `start` to `end`. Exact: `known` is the fusion's record
+    of its ticks, kept as it is, and continued every `period` after its last. Else `known` are the
+    times its outputs were recorded (each tick's together, just after it), and in between, wherever
+    none is known, a tick every `period` on from the one before."""
+    if exact and len(known):
+        after = known[-1] + period * np.arange(1, max(0, int(math.ceil((end - known[-1]) / period))) + 1)
+        return np.concatenate([np.asarray(known, np.float64), after])
     recorded = np.unique(np.asarray(known, np.float64))
-    if len(recorded) and not exact:
+    if len(recorded):
         recorded = recorded[np.concatenate([[True], np.diff(recorded) > period / 3.0])]   # one per tick
     ticks, last = [], None
     for tick in list(recorded[(recorded >= start - period) & (recorded <= end)]) + [math.inf]:
@@ -190,10 +197,11 @@ def calibrations_of(camera, directory, use_camera_pose, bag_path):
     return camera.calibrations
 
 
-Transformed = collections.namedtuple('Transformed', 'name frames arrivals stamps counts ids poses geometry '
+Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken stamps counts ids poses geometry '
                                      'calibrations image_size problems')
 Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
-(recorded), arrivals (k,) s, stamps (k, 2) secs and nsecs, counts (k,) poses each, ids and poses
+(recorded), arrivals (k,) s, taken (k,) the recorded tick that took each (-1: not recorded), stamps
+(k, 2) secs and nsecs, counts (k,) poses each, ids and poses
 (n,) and (n, 3) x, y, yaw of them all, geometry (k,) which calibration made them; calibrations
 [(time, Calibration, CameraGeometry)]; image_size; problems {kind: (count, an example)}."""
 
@@ -238,9 +246,10 @@ def transform_camera(camera, calibrations, params):
             report(*problem)
         if poses:
             rows.append((camera.arrivals.get(frame.stamp_ns, frame.received + delay), decoded.secs, decoded.nsecs,
-                         which, poses))
+                         which, poses, camera.taken.get(frame.stamp_ns, -1)))
     rows.sort(key=lambda row: row[0])
     return Transformed(camera.name, len(camera.frames), np.array([r[0] for r in rows]),
+                       np.array([r[5] for r in rows], np.int64),
                        np.array([(r[1], r[2]) for r in rows], np.int64).reshape(-1, 2),
                        np.array([len(r[4]) for r in rows], np.int64),
                        np.array([p.tag_id for r in rows for p in r[4]], np.int64),
@@ -248,11 +257,11 @@ def transform_camera(camera, calibrations, params):
                        np.array([r[3] for r in rows], np.int64), geometries, image_size, problems)
 
 
-def _read_and_transform(bag_path, name, calibration_dir, params, taken):
+def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken):
     """Transformed of camera `name` of the bag at `bag_path` (one process per camera)."""
     import rosbag
     with rosbag.Bag(bag_path) as bag:
-        camera = read_camera(bag, name, taken)
+        camera = read_camera(bag, name, ticks, taken)
     chosen = calibrations_of(camera, calibration_dir, params['use_camera_pose'], bag_path)
     return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel))
 
@@ -262,10 +271,11 @@ def _time(secs, nsecs=None):
     return genpy.Time.from_sec(max(secs, 0.0)) if nsecs is None else genpy.Time(int(secs), int(nsecs))
 
 
-def frame_poses_of(done):
-    """Yields (arrival, TagPoses, covariance 36) of a Transformed's frames, as its transformer sent them."""
+def frame_poses_of(done, order=None):
+    """Yields (arrival, TagPoses, covariance 36) of a Transformed's frames, as its transformer sent them
+    (in `order`, indices of the frames; default: arrival order)."""
     ends = np.cumsum(done.counts)
-    for k in range(len(done.counts)):
+    for k in range(len(done.counts)) if order is None else order:
         rows = slice(ends[k] - done.counts[k], ends[k])
         geometry = done.calibrations[done.geometry[k]][2]
         poses = [(tag, x, y, yaw) for tag, (x, y, yaw) in zip(done.ids[rows].tolist(), done.poses[rows].tolist())]
@@ -273,10 +283,13 @@ def frame_poses_of(done):
                geometry.covariance)
 
 
-def _frames_of_sensor(done, sensor):
-    """Yields (arrival, sensor, TagPoses) of a Transformed's frames."""
-    for arrival, message, _ in frame_poses_of(done):
-        yield arrival, sensor, message
+def _frames_of_sensor(done, sensor, ticks):
+    """Yields (the index of the tick that fuses it, arrival, sensor, TagPoses) of a Transformed's
+    frames, in that order: the recorded tick that took it, or the first at or after its arrival."""
+    due = np.where(done.taken >= 0, done.taken, np.searchsorted(ticks, done.arrivals, 'left'))
+    order = np.lexsort((done.arrivals, due)).tolist()
+    for index, (arrival, message, _) in zip(due[order].tolist(), frame_poses_of(done, order)):
+        yield index, arrival, sensor, message
 
 
 def camera_odometry_bytes(message, covariance):
@@ -304,8 +317,8 @@ def fusion_of(settings, params, names):
 
 def fused_messages(config, engine, params, transformed, ticks, problems):
     """Yields (time, topic, serialised Odometry) of the fused poses at `ticks` (tick_times), as the
-    fusion node computes them from the transformed cameras' frames, each at the first tick at or
-    after it reached the fusion; what it refuses is counted in `problems` {kind: (count, an
+    fusion node computes them from the transformed cameras' frames, each at the tick the record says
+    took it, or else the first at or after it reached the fusion; what it refuses is counted in `problems` {kind: (count, an
     example)}; and (time, TICKS_TOPIC, serialised FusionTick) of every tick, as the node records it."""
     import genpy
     from tycho_msgs.msg import FusionTick
@@ -319,17 +332,17 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
         sensor = sensor_of[done.name]
         outlines += [(time_, sensor, view_message(_time(time_), 'odom', geometry.camera.view(done.image_size)))
                      for time_, _, geometry in done.calibrations]
-        frames.append(_frames_of_sensor(done, sensor))
+        frames.append(_frames_of_sensor(done, sensor, ticks))
     outlines.sort(key=lambda item: item[0])
-    incoming = heapq.merge(*frames, key=lambda item: item[0])
+    incoming = heapq.merge(*frames, key=lambda item: item[:2])
     waiting = next(incoming, None)
-    for tick in ticks:
+    for index, tick in enumerate(ticks):
         while outlines and outlines[0][0] <= tick:
             _, sensor, outline = outlines.pop(0)
             views.update(sensor, outline, 'view of ' + names[sensor])
         due = []
-        while waiting is not None and waiting[0] <= tick:
-            due.append(waiting[1:])
+        while waiting is not None and waiting[0] <= index:
+            due.append(waiting[2:])
             waiting = next(incoming, None)
         estimates, tick_problems = fuse_tick(engine, due, float(tick), stamps, views, names)
         record = FusionTick(cameras=[camera_of[sensor] for sensor, _ in due], stamps=[msg.header.stamp for _, msg in due])
@@ -448,7 +461,7 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
             known = [t.to_sec() for _, _, t in source.read_messages(topics=fused_topics, raw=True)] if fused_topics else []
         workers = max(1, min(len(names), os.cpu_count() or 1))
         with concurrent.futures.ProcessPoolExecutor(workers, context) as pool:
-            jobs = [pool.submit(_read_and_transform, bag_path, name, calibration_dir, transformer_params,
+            jobs = [pool.submit(_read_and_transform, bag_path, name, calibration_dir, transformer_params, known,
                                 taken.get(name)) for name in names]
             transformed = [job.result() for job in jobs]
         arrivals = [done.arrivals for done in transformed if len(done.arrivals)]

@@ -1,6 +1,7 @@
-"""Re-processing a recorded experiment: an experiment recorded (recorder) with camera 1 calibrated
-5 mm wrong, re-fused (reprocess.launch) with the calibration in force — the recorded poses come back
-— and with the right one — camera 1 and the fused poses as accurate as the other cameras'."""
+"""Re-processing a recorded experiment: an experiment recorded (recorder, both bags) with camera 1
+calibrated 5 mm wrong, re-fused (reprocess.launch) with the calibration in force — the recorded poses
+come back — and with the right one — camera 1 and the fused poses as accurate as the other cameras';
+and camera 2 tracked again from the video bag."""
 import math
 import os
 import shutil
@@ -10,9 +11,9 @@ import pytest
 import yaml
 
 from conftest import ORIGIN_ARG
-from ros_helpers import wait_for_log
+from ros_helpers import clear_parameters, wait_for_log
 from tycho_common.probe import SimClock, TopicRecorder
-from tycho_common.processes import stop_group
+from tycho_common.processes import Launches, stop_group
 from tycho_sim.evaluation import TruthTrack, camera_errors, fused_errors, p95, rmse, truth_by_stamp
 
 pytestmark = pytest.mark.integration
@@ -89,7 +90,8 @@ def wrong_calibration(calibration_dir, tmp_path_factory):
 
 def record_experiment(ros, launch, calibration, directory, seconds):
     """Records an experiment of `seconds` simulated s with the simulated arena, the fusion and the
-    recorder, the cameras calibrated by `calibration`; (summary bag, {tag: [ground truth]})."""
+    recorder, the cameras calibrated by `calibration`; (summary bag, video bag, {tag: [ground
+    truth]})."""
     from nav_msgs.msg import Odometry
     from std_srvs.srv import Trigger
     from tycho_msgs.msg import RecorderState
@@ -98,8 +100,8 @@ def record_experiment(ros, launch, calibration, directory, seconds):
     clock = SimClock(ros)
     process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                            last_tag=ROBOTS - 1, calibration_dir=calibration, arena_origin=ORIGIN_ARG,
-                           use_sim_time='true', real_time_factor=0.5, record='true', record_video='false',
-                           record_dir=directory, min_free_gb=0)
+                           use_sim_time='true', real_time_factor=0.5, record='true', record_dir=directory,
+                           min_free_gb=0)
     try:
         states.wait_until(lambda m: m['/recorder/state'] and m['/recorder/state'][-1].state == 'idle', 120,
                           'the recorder idle')
@@ -108,7 +110,7 @@ def record_experiment(ros, launch, calibration, directory, seconds):
         ros.wait_for_service('/recorder/start', 30)
         assert ros.ServiceProxy('/recorder/start', Trigger)().success
         states.wait_until(lambda m: m['/recorder/state'][-1].state == 'recording', 60, 'recording')
-        bag = states.get('/recorder/state')[-1].bags[0]
+        bags = states.get('/recorder/state')[-1].bags
         clock.sleep(seconds, timeout=20 * seconds)
         assert ros.ServiceProxy('/recorder/stop', Trigger)().success
         states.wait_until(lambda m: m['/recorder/state'][-1].state == 'idle', 60, 'the recording closed')
@@ -117,12 +119,27 @@ def record_experiment(ros, launch, calibration, directory, seconds):
         recorded = truth.stop()
         states.stop()
         stop_group(process)
-    return bag, {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
+    return bags[0], bags[1], {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
 
 
-def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(ros, launch, calibration_dir,
-                                                                         wrong_calibration, tmp_path):
-    bag, truth = record_experiment(ros, launch, wrong_calibration, str(tmp_path), 12.0)
+@pytest.fixture(scope='module')
+def experiment(roscore, ros, ros_home, wrong_calibration, tmp_path_factory):
+    """An experiment of 12 simulated s recorded with camera 1's calibration wrong."""
+    launches = Launches(roscore, ros_home)
+    try:
+        return record_experiment(ros, launches, wrong_calibration, str(tmp_path_factory.mktemp('experiment')), 12.0)
+    except Exception:
+        for process, _ in launches.processes:
+            print('--- end of %s\n%s' % (process.log_path, ''.join(open(process.log_path).readlines()[-40:])))
+        raise
+    finally:
+        launches.stop_all()
+        clear_parameters(ros)
+
+
+def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(launch, calibration_dir,
+                                                                             wrong_calibration, experiment):
+    bag, _, truth = experiment
     recorded_cameras, recorded_fused, _ = bag_odometry(bag)
 
     # With the calibration in force (the bag's): the transformers' and the fusion's poses are the live
@@ -164,6 +181,33 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(r
     assert after_rmse < 0.6
     _, _, calibrations = bag_odometry(corrected)
     assert calibrations['/camera_1/calibration'][0].path == os.path.join(calibration_dir, 'camera_1_transformer.yaml')
+
+
+def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, experiment, tmp_path):
+    bag, video, truth = experiment
+    output = str(tmp_path / 'retracked.bag')
+    log = reprocessed(launch, bag, video_bag=video, calibration_dir=calibration_dir, output=output)
+    assert 'camera_2: ' in log and 'frames tracked again from %s' % video in log and 'reprocess: wrote' in log, log[-3000:]
+    recorded_cameras, _, _ = bag_odometry(bag)
+    cameras, _, _ = bag_odometry(output)
+    # The same images: the poses found again are the live tracker's (which read image_proc's grey
+    # image; the video bag holds the colour one), within noise.
+    import rosbag
+    with rosbag.Bag(video) as images:
+        filmed = {m.header.stamp.to_nsec() for _, m, _ in images.read_messages(topics=['/camera_2/camera/image_rect_color'])}
+    live = {k: v for k, v in keyed(recorded_cameras['camera_2'], first_frame(bag) + 1000000000).items() if k[1] in filmed}
+    again = keyed(cameras['camera_2'])
+    common = sorted(set(live) & set(again))
+    differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
+    accuracy_now, fused_rmse = accuracy(output, truth)
+    print('camera 2 tracked again: %d of %d live poses of the filmed frames found again, difference median %.3f mm, p95 %.3f mm; p95 '
+          'against the truth %.2f mm (live %.2f mm), fused RMSE %.2f mm'
+          % (len(common), len(live), np.median(differences) * 1e3, np.percentile(differences, 95) * 1e3,
+             accuracy_now['camera_2'], accuracy(bag, truth)[0]['camera_2'], fused_rmse))
+    assert len(common) >= 0.9 * len(live) and np.median(differences) < 1e-4
+    assert accuracy_now['camera_2'] < 1.5 and fused_rmse < 0.6
+    with rosbag.Bag(output) as new:
+        assert new.get_message_count('/camera_2/tracker/marker_corners') == len(filmed)
 
 
 def test_a_bag_that_cannot_be_reprocessed_is_one_line(launch, tmp_path):

@@ -51,7 +51,7 @@ LAUNCH_CONFIGURATIONS = [
     ('cropper_calibration.launch', ['camera:=sim']),
     ('aruco_record.launch', []),
     ('recalibration.launch', ['camera:=camera_1']),
-    ('reprocess.launch', ['bag:=/tmp/x.bag', 'id_confirmation:=false']),
+    ('reprocess.launch', ['bag:=/tmp/x.bag', 'id_confirmation:=false', 'video_bag:=/tmp/v.bag']),
     ('sim_arena.launch', ['scenario:=checkerboard', 'checkerboard_camera:=camera_0', 'camera_info_dir:=/tmp/c']),
 ]
 

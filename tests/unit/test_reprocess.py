@@ -128,6 +128,37 @@ def test_a_reprocessed_bag_reprocessed_again_gives_the_same_poses(recorded, tmp_
     assert max(math.hypot(a[t][k][0] - b[t][k][0], a[t][k][1] - b[t][k][1]) for t in fused for k in a[t]) < 1e-9
 
 
+def test_a_camera_tracked_again_from_its_video_bag(tmp_path):
+    import rosbag
+    bag, video = str(tmp_path / 'summary.bag'), str(tmp_path / 'video.bag')
+    truth = write_summary_bag(bag, 3.0, robots=6, video=video)
+    path = os.path.join(package_dir('tycho_launchers', __file__), 'config', 'tracker_detector.yaml')
+    with open(path) as stream:
+        tracker = yaml.safe_load(stream)
+    fusion = settings()
+    transformer = read_params(TRANSFORMER_PARAMS, lambda name, default: default)
+    summary = reprocess(bag, CAMERAS, transformer, fusion, read_params(FUSION_PARAMS, lambda n, d: fusion.get(n, d)),
+                        output=str(tmp_path / 'out.bag'), video_bag=video, tracker_config=tracker)
+    found, _, _ = poses(summary.output)
+    own = errors(found, truth, lambda tag: '/camera_2/epuck_%d/odom' % tag)
+    recorded_corners, _, _ = poses(run(bag, output=str(tmp_path / 'corners.bag')).output)
+    # About as many poses as from the corners of the tags it sees whole (the tracker misses some at the edge).
+    assert len(own) >= 0.9 * len(errors(recorded_corners, truth, lambda tag: '/camera_2/epuck_%d/odom' % tag))
+    assert np.percentile(own, 95) < 1e-3
+    # Camera 2's tracker outputs are the new ones (found in its images), the others' the recorded ones.
+    with rosbag.Bag(bag) as old, rosbag.Bag(summary.output) as new:
+        recorded = {t: [m.corners for _, m, _ in old.read_messages(topics=[t])]
+                    for t in ('/camera_1/tracker/marker_corners', '/camera_2/tracker/marker_corners')}
+        made = {t: [m.corners for _, m, _ in new.read_messages(topics=[t])] for t in recorded}
+        assert new.get_message_count('/camera_2/tracker/positions_stamped') == len(truth.stamps)
+    assert made['/camera_1/tracker/marker_corners'] == recorded['/camera_1/tracker/marker_corners']
+    assert len(made['/camera_2/tracker/marker_corners']) == len(truth.stamps)
+    assert made['/camera_2/tracker/marker_corners'] != recorded['/camera_2/tracker/marker_corners']
+    with pytest.raises(ReprocessError, match='has no images of'):
+        reprocess(bag, CAMERAS, transformer, fusion, read_params(FUSION_PARAMS, lambda n, d: fusion.get(n, d)),
+                  output=str(tmp_path / 'none.bag'), video_bag=bag)
+
+
 def test_bad_frames_are_counted_not_fatal(tmp_path):
     import genpy
     import rosbag

@@ -3,10 +3,13 @@
        bag's tracker output, with the calibration in force when it was recorded or with corrected files,
        into a new summary bag beside it (tycho_recorder's reprocess; docs/reprocess.md). Needs no camera,
        no clock and no other node; roslaunch ends when the bag is written.
-         roslaunch tycho_launchers reprocess.launch bag:=BAG [calibration_dir:=DIR] [output:=PATH] -->
+         roslaunch tycho_launchers reprocess.launch bag:=BAG [calibration_dir:=DIR] [video_bag:=VIDEO] [output:=PATH] -->
   <arg name="bag" doc="the summary bag to re-process"/>
   <arg name="calibration_dir" default="" doc="directory of corrected NAME_transformer.yaml; empty: the calibration recorded in the bag (the one in force)"/>
   <arg name="fusion" default="builtin" doc="builtin: tycho_fusion, as fast as it computes"/>
+  <arg name="video_bag" default="" doc="the experiment's video bag: the cameras whose images it holds (camera_2's) are tracked again from them instead of their recorded frames"/>
+  <arg name="detector_config" default="$(find tycho_launchers)/config/tracker_detector.yaml" doc="video_bag: the trackers' ArUco detector parameters"/>
+  <arg name="search" default="regions" doc="video_bag: the trackers' search, regions | full"/>
   <arg name="output" default="" doc="the new bag; empty: STEM-reprocessed.bag beside the bag (never over a file)"/>
   <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description the experiment ran with"/>
   <!-- As in multi_camera.launch: keep the values the experiment ran with. -->
@@ -22,6 +25,9 @@
     <param name="calibration_dir" value="$(arg calibration_dir)" type="str"/>
     <param name="fusion" value="$(arg fusion)"/>
     <param name="output" value="$(arg output)" type="str"/>
+    <param name="video_bag" value="$(arg video_bag)" type="str"/>
+    <rosparam if="$(eval video_bag != '')" command="load" ns="tracker" file="$(arg detector_config)"/>
+    <param name="tracker/search" value="$(arg search)"/>
     <param name="arena" value="$(arg arena)"/>
     <param name="transformer/yaw_estimate" value="$(arg yaw_estimate)"/>
     <param name="transformer/use_camera_pose" value="$(arg camera_model)"/>

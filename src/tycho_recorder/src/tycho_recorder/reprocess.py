@@ -52,6 +52,7 @@ from tycho_transformer.transformer import FrameTransformer, camera_geometry, key
 
 FUSIONS = ('builtin',)
 TICKS_TOPIC, FUSION_TICK = '/fusion/ticks', 'tycho_msgs/FusionTick'
+VIDEO_TOPIC, IMAGE = '/%s/camera/image_rect_color', 'sensor_msgs/Image'
 MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC, re.compile('^%s$' % TICKS_TOPIC))
 _MADE_AGAIN_SUFFIXES = ('/tag_poses', '/view')
 ODOMETRY, CORNERS, POSITIONS = 'nav_msgs/Odometry', 'tycho_msgs/MarkerCorners', 'std_msgs/UInt32MultiArray'
@@ -117,13 +118,16 @@ def tracker_topic(topics, name):
                          'topics, or give the arena description the experiment ran with' % (name, corners, positions))
 
 
-def read_camera(bag, name, ticks=(), taken=None):
+def read_camera(bag, name, ticks=(), taken=None, frames=None):
     """The CameraInput of camera `name` from an open rosbag.Bag; `ticks` and `taken` {stamp ns: tick
     index}: the fusion's record of when it took the camera's frames (read_ticks); without it, when
-    they reached the fusion is estimated."""
+    they reached the fusion is estimated. `frames`: the camera's tracker frames [Frame] when they do
+    not come from the bag (re-tracked: retracked_frames)."""
     topics = bag.get_type_and_topic_info().topics
-    tracker, subpixel = tracker_topic(topics, name)
-    frames = [Frame(t.to_sec(), _message_stamp_ns(msg), msg) for _, msg, t in bag.read_messages(topics=[tracker])]
+    subpixel = True
+    if frames is None:
+        tracker, subpixel = tracker_topic(topics, name)
+        frames = [Frame(t.to_sec(), _message_stamp_ns(msg), msg) for _, msg, t in bag.read_messages(topics=[tracker])]
     calibrations = [Calibration(t.to_sec(), msg.path, yaml.safe_load(msg.yaml) or {})
                     for _, msg, t in bag.read_messages(topics=['/%s/calibration' % name])]
     image_size = next(((msg.width, msg.height) for _, msg, _ in
@@ -139,6 +143,58 @@ def read_camera(bag, name, ticks=(), taken=None):
     taken = taken or {}
     arrivals.update((stamp, ticks[index]) for stamp, index in taken.items())
     return CameraInput(name, frames, calibrations, image_size, arrivals, taken, subpixel)
+
+
+def video_cameras(bag_path, names):
+    """The cameras of `names` whose images (VIDEO_TOPIC) the video bag at `bag_path` holds;
+    ReprocessError for a bag that is not there or holds none."""
+    import rosbag
+    if not os.path.isfile(bag_path):
+        raise ReprocessError('video bag %s: no such bag' % bag_path)
+    try:
+        with rosbag.Bag(bag_path) as bag:
+            topics = bag.get_type_and_topic_info().topics
+    except (rosbag.ROSBagException, OSError) as error:
+        raise ReprocessError('video bag %s: not a readable bag (%s)' % (bag_path, error))
+    found = [name for name in names if VIDEO_TOPIC % name in topics and topics[VIDEO_TOPIC % name].msg_type == IMAGE]
+    if not found:
+        raise ReprocessError('video bag %s has no images of %s (%s): not a video bag of this arena?'
+                             % (bag_path, ', '.join(names), VIDEO_TOPIC % 'NAME'))
+    return found
+
+
+def retracked_frames(video_path, name, tracker_config, problems):
+    """([Frame] of camera `name`'s images in the video bag at `video_path` tracked again — the tracker
+    node's detection (tycho_tracker.tracker.MarkerTracker) on every image, in recorded order —, [(time,
+    topic, raw message, None)] of the tracker's two outputs for the new bag). Images that cannot be
+    read are counted in `problems`."""
+    import rosbag
+    from cv_bridge import CvBridge
+    from tycho_common.images import grey_frame, input_problem
+    from tycho_tracker.tracker import MarkerTracker
+    tracker, bridge = MarkerTracker.from_config(tracker_config), CvBridge()
+    stamps = StampCheck(math.inf, math.inf)
+    frames, outputs = [], []
+    with rosbag.Bag(video_path) as bag:
+        for _, msg, t in bag.read_messages(topics=[VIDEO_TOPIC % name]):
+            what = 'tracker %s' % name
+            problem = input_problem(msg, stamps, t.to_sec(), what)
+            grey, problem = (None, problem) if problem else grey_frame(msg, bridge, what)
+            if problem:
+                _count(problems, *problem)
+                continue
+            stamp = msg.header.stamp
+            positions, corners = tracker.messages(grey, stamp.secs, stamp.nsecs, msg.header.frame_id)
+            corners.header.stamp = stamp
+            frames.append(Frame(t.to_sec(), stamp.to_nsec(), corners))
+            outputs += [(t.to_sec(), '/%s/%s' % (name, topic), _raw(output), None)
+                        for topic, output in ((POSITIONS_TOPIC, positions), (CORNERS_TOPIC, corners))]
+    return frames, outputs
+
+
+def _count(problems, kind, text):
+    count, example = problems.get(kind, (0, text))
+    problems[kind] = (count + 1, example)
 
 
 def read_ticks(bag):
@@ -198,15 +254,16 @@ def calibrations_of(camera, directory, use_camera_pose, bag_path):
 
 
 Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken stamps counts ids poses geometry '
-                                     'calibrations image_size problems')
+                                     'calibrations image_size problems tracked')
 Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
 (recorded), arrivals (k,) s, taken (k,) the recorded tick that took each (-1: not recorded), stamps
 (k, 2) secs and nsecs, counts (k,) poses each, ids and poses
 (n,) and (n, 3) x, y, yaw of them all, geometry (k,) which calibration made them; calibrations
-[(time, Calibration, CameraGeometry)]; image_size; problems {kind: (count, an example)}."""
+[(time, Calibration, CameraGeometry)]; image_size; problems {kind: (count, an example)}; tracked
+(re-tracked: the tracker's outputs for the new bag, retracked_frames)."""
 
 
-def transform_camera(camera, calibrations, params):
+def transform_camera(camera, calibrations, params, tracked=(), problems=None):
     """Transformed of one camera's recorded frames with its calibrations (params: the transformer's,
     tycho_transformer.transformer.TRANSFORMER_PARAMS read)."""
     geometries = []
@@ -222,11 +279,10 @@ def transform_camera(camera, calibrations, params):
     # A frame without a live pose (none confirmed then) arrives after the usual delay of the camera.
     delays = [camera.arrivals[f.stamp_ns] - f.received for f in camera.frames if f.stamp_ns in camera.arrivals]
     delay = float(np.median(delays)) if delays else 0.0
-    problems, rows, which = {}, [], 0
+    problems, rows, which = {} if problems is None else problems, [], 0
 
     def report(kind, text):
-        count, example = problems.get(kind, (0, text))
-        problems[kind] = (count + 1, example)
+        _count(problems, kind, text)
 
     for frame in camera.frames:
         while which + 1 < len(geometries) and geometries[which + 1][0] <= frame.received:
@@ -254,16 +310,20 @@ def transform_camera(camera, calibrations, params):
                        np.array([len(r[4]) for r in rows], np.int64),
                        np.array([p.tag_id for r in rows for p in r[4]], np.int64),
                        np.array([(p.x, p.y, p.yaw) for r in rows for p in r[4]], np.float64).reshape(-1, 3),
-                       np.array([r[3] for r in rows], np.int64), geometries, image_size, problems)
+                       np.array([r[3] for r in rows], np.int64), geometries, image_size, problems, list(tracked))
 
 
-def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken):
-    """Transformed of camera `name` of the bag at `bag_path` (one process per camera)."""
+def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken, video=None):
+    """Transformed of camera `name` of the bag at `bag_path` (one process per camera); with `video`
+    (video bag path, tracker configuration), its frames tracked again from the video bag's images."""
     import rosbag
+    problems, frames, tracked = {}, None, []
+    if video is not None:
+        frames, tracked = retracked_frames(video[0], name, video[1], problems)
     with rosbag.Bag(bag_path) as bag:
-        camera = read_camera(bag, name, ticks, taken)
+        camera = read_camera(bag, name, ticks, taken, frames)
     chosen = calibrations_of(camera, calibration_dir, params['use_camera_pose'], bag_path)
-    return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel))
+    return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel), tracked, problems)
 
 
 def _time(secs, nsecs=None):
@@ -348,9 +408,8 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
         record = FusionTick(cameras=[camera_of[sensor] for sensor, _ in due], stamps=[msg.header.stamp for _, msg in due])
         record.header.stamp = genpy.Time(*split_stamps([tick])[0])
         yield float(tick), TICKS_TOPIC, _raw(record)[1]
-        for kind, text in tick_problems:
-            count, example = problems.get(kind, (0, text))
-            problems[kind] = (count + 1, example)
+        for problem in tick_problems:
+            _count(problems, *problem)
         if estimates:
             for estimate, data in zip(estimates, fused_odometry_bytes(config, estimates)):
                 yield float(tick), '/epuck_%d/odometry/filtered' % estimate.tag_id, data
@@ -428,9 +487,11 @@ Summary = collections.namedtuple('Summary', 'output frames fused problems second
 
 
 def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_params, calibration_dir='', output='',
-              progress=None):
+              progress=None, video_bag='', tracker_config=None):
     """Re-processes the summary bag at `bag_path` for the cameras `names` (the arena description's, in
-    its order); writes the new bag (output_path) through BAG.active, renamed when complete. Summary:
+    its order); writes the new bag (output_path) through BAG.active, renamed when complete. With
+    `video_bag`, the cameras whose images it holds are tracked again from them (`tracker_config`: the
+    tracker's parameters, as tracker_detector.yaml), and their tracker outputs too are new. Summary:
     its path, frames per camera, fused poses written, problems {camera or 'fusion': {kind: (count,
     example)}}, seconds taken. ReprocessError for what cannot be done. The cameras are transformed in
     processes of their own, and the fusion runs in one while this one writes."""
@@ -448,11 +509,13 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
     except (rosbag.ROSBagException, OSError) as error:
         raise ReprocessError('%s: not a readable bag (%s); a .bag.active file must be reindexed first' % (bag_path, error))
     config, engine = fusion_of(fusion_settings, fusion_params, names)
+    retracked = video_cameras(video_bag, names) if video_bag else []
     context = multiprocessing.get_context('fork')
     with source:
         topics = source.get_type_and_topic_info().topics
         for name in names:
-            tracker_topic(topics, name)
+            if name not in retracked:
+                tracker_topic(topics, name)
         end = source.get_end_time()
         known, taken = read_ticks(source)
         exact = bool(known)
@@ -462,13 +525,15 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
         workers = max(1, min(len(names), os.cpu_count() or 1))
         with concurrent.futures.ProcessPoolExecutor(workers, context) as pool:
             jobs = [pool.submit(_read_and_transform, bag_path, name, calibration_dir, transformer_params, known,
-                                taken.get(name)) for name in names]
+                                taken.get(name), (video_bag, tracker_config or {}) if name in retracked else None)
+                    for name in names]
             transformed = [job.result() for job in jobs]
         arrivals = [done.arrivals for done in transformed if len(done.arrivals)]
         ticks = tick_times(known, 1.0 / config.frequency, min(a[0] for a in arrivals),
                            max([end] + [a[-1] for a in arrivals]), exact) if arrivals else []
         for done in transformed:
-            say('%s: %d frames transformed with %s' % (done.name, done.frames, done.calibrations[-1][1].path))
+            say('%s: %d frames %stransformed with %s' % (done.name, done.frames, 'tracked again from %s and '
+                                                         % video_bag if done.tracked else '', done.calibrations[-1][1].path))
         receiving, sending = context.Pipe(duplex=False)
         fusion = context.Process(target=_fuse_into, args=(sending, config, engine, fusion_params, transformed, ticks),
                                  daemon=True)
@@ -479,8 +544,11 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
                   (FUSION_TICK, data, FusionTick._md5sum, None, FusionTick), None)
                  for t, topic, data in _received(receiving, fusion_problems))
         new = heapq.merge(iter(_calibration_messages(transformed, CalibrationFile)), fused,
-                          *[_pose_messages(done, Odometry) for done in transformed], key=lambda item: item[0])
-        kept = [t for t in topics if not made_again(t)]
+                          *([_pose_messages(done, Odometry) for done in transformed]
+                            + [iter(sorted(done.tracked, key=lambda item: item[0])) for done in transformed]),
+                          key=lambda item: item[0])
+        tracked_again = {'/%s/%s' % (name, topic) for name in retracked for topic in (CORNERS_TOPIC, POSITIONS_TOPIC)}
+        kept = [t for t in topics if not made_again(t) and t not in tracked_again]
         old = ((t.to_sec(), topic, raw, header, t) for topic, raw, t, header in
                source.read_messages(topics=kept, raw=True, return_connection_header=True))
         partial = target + '.active'

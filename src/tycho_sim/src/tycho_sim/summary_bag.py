@@ -3,13 +3,16 @@ seconds), for the re-processing's tests and benchmark: per camera of the arena d
 tracker/marker_corners at 15 fps — the true corners of every tag it sees whole, with the trackers'
 corner noise, stamped at the capture time and recorded `latency` (and up to 10 ms) later —, camera/camera_info and the
 calibration a perfect board calibration gives (latched, at the start); with `images`, two 60 kB
-compressed images a second per camera, the size the recorder's are. Nothing is fused: re-processing
-the bag makes the fused poses. The ground truth at every frame comes back."""
+compressed images a second per camera, the size the recorder's are; with `video`, a video bag of
+`video_camera`'s images too, rendered (rectified, the default image effects) as the recorder's video
+bag holds them (image_rect_color). Nothing is fused: re-processing the bag makes the fused poses.
+The ground truth at every frame comes back."""
 import collections
 
 import numpy as np
 
 from tycho_sim.arena import load_layout, transformer_calibration_for
+from tycho_sim.render import PRESETS, CameraRenderer
 from tycho_sim.world import TAG_HEIGHT, build_scene
 
 CORNER_NOISE = 0.15     # px, standard deviation of a tracked corner (the simulated default preset)
@@ -32,12 +35,14 @@ def _latched(msg, topic):
 
 
 def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 0.0), latency=0.05,
-                      images=False, start=100.0):
-    """Writes the bag at `path`; Truth of every frame. Calibration files of its cameras: calibration_values."""
+                      images=False, start=100.0, video=None, video_camera='camera_2'):
+    """Writes the bag at `path` (and the video bag at `video`); Truth of every frame. Calibration files
+    of its cameras: calibration_values."""
+    import contextlib
     import genpy
     import rosbag
     import yaml
-    from sensor_msgs.msg import CameraInfo, CompressedImage
+    from sensor_msgs.msg import CameraInfo, CompressedImage, Image
     from tycho_msgs.msg import CalibrationFile, MarkerCorners
     area_size, cameras = load_layout()
     scene = build_scene('robots', area_size, list(range(robots)), seed, arena_origin, cameras)
@@ -45,7 +50,9 @@ def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 
     image = CompressedImage(format='bgr8; jpeg compressed bgr8',
                             data=bytes(rng.integers(0, 256, 60000, np.uint8))) if images else None
     stamps, poses = [], collections.defaultdict(list)
-    with rosbag.Bag(path, 'w') as bag:
+    filmed = next(k for k, camera in enumerate(cameras) if camera.name == video_camera) if video else None
+    renderer = CameraRenderer(cameras[filmed], PRESETS['default'], seed, output='rectified') if video else None
+    with rosbag.Bag(path, 'w') as bag, (rosbag.Bag(video, 'w') if video else contextlib.nullcontext()) as video_bag:
         at = genpy.Time.from_sec(start)
         for camera in cameras:
             message = CalibrationFile(path='/simulated/%s_transformer.yaml' % camera.name,
@@ -74,6 +81,12 @@ def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 
                 info = CameraInfo(width=camera.width, height=camera.height, P=list(camera.info['P']))
                 info.header = message.header
                 bag.write('/%s/camera/camera_info' % camera.name, info, stamp)
+                if renderer is not None and camera is cameras[filmed]:
+                    picture = renderer.render(scene, frame)
+                    filmed_image = Image(height=camera.height, width=camera.width, encoding='bgr8', step=camera.width * 3,
+                                         data=picture.tobytes())
+                    filmed_image.header = message.header
+                    video_bag.write('/%s/camera/image_rect_color' % camera.name, filmed_image, stamp)
                 if image is not None and frame % int(RATE / 2) == 0:
                     image.header = message.header
                     bag.write('/%s/camera/image_rect_color/compressed' % camera.name, image, received)

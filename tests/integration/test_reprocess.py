@@ -14,7 +14,7 @@ from conftest import ORIGIN_ARG
 from ros_helpers import clear_parameters, wait_for_log
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_common.processes import Launches, stop_group
-from tycho_sim.evaluation import TruthTrack, camera_errors, fused_errors, p95, rmse, truth_by_stamp
+from tycho_sim import evaluation
 
 pytestmark = pytest.mark.integration
 ROBOTS = 8
@@ -23,20 +23,14 @@ SHIFT = 0.005      # m: camera 1's calibration is this far off in x
 
 
 def bag_odometry(path):
-    """({camera: {tag: [Odometry]}}, {tag: [fused Odometry]}, {topic: [(record time, msg)]} of the
-    calibrations) of a summary bag."""
+    """bag_odometry's cameras and fused poses, and {topic: [calibration messages]} of a summary bag."""
     import rosbag
-    from tycho_common.bags import CAMERA_POSE_TOPIC, FUSED_TOPIC
-    cameras, fused, calibrations = {}, {}, {}
+    cameras, fused = evaluation.bag_odometry(path)
     with rosbag.Bag(path) as bag:
-        for topic, msg, t in bag.read_messages():
-            own, together = CAMERA_POSE_TOPIC.match(topic), FUSED_TOPIC.match(topic)
-            if own:
-                cameras.setdefault(own.group(1), {}).setdefault(int(own.group(2)), []).append(msg)
-            elif together:
-                fused.setdefault(int(together.group(1)), []).append(msg)
-            elif topic.endswith('/calibration'):
-                calibrations.setdefault(topic, []).append(msg)
+        topics = [t for t in bag.get_type_and_topic_info().topics if t.endswith('/calibration')]
+        calibrations = {}
+        for topic, msg, _ in bag.read_messages(topics=topics):
+            calibrations.setdefault(topic, []).append(msg)
     return cameras, fused, calibrations
 
 
@@ -57,13 +51,11 @@ def first_frame(path):
     return max(firsts.values())
 
 
-def accuracy(path, truth):
-    """({camera: p95 of its poses' position error, mm}, fused RMSE mm) of a summary bag."""
-    cameras, fused, _ = bag_odometry(path)
-    table = truth_by_stamp(truth)
-    per_camera = {name: p95(camera_errors(cameras.get(name, {}), table)[0]) * 1e3 for name in CAMERAS}
-    errors = [e for tag, msgs in fused.items() for _, e, _ in fused_errors(msgs, TruthTrack(truth[tag]))]
-    return per_camera, rmse(errors) * 1e3
+def accuracy(path, truth, since=0.0):
+    """({camera: p95 of its poses' position error, mm}, fused RMSE mm) of a summary bag, of the poses
+    stamped from `since` (s) on."""
+    per_camera, fused = evaluation.bag_accuracy(path, truth, CAMERAS, since)
+    return {name: value * 1e3 for name, value in per_camera.items()}, fused * 1e3
 
 
 def reprocessed(launch, bag, **args):
@@ -199,11 +191,11 @@ def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, expe
     again = keyed(cameras['camera_2'])
     common = sorted(set(live) & set(again))
     differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
-    accuracy_now, fused_rmse = accuracy(output, truth)
-    print('camera 2 tracked again: %d of %d live poses of the filmed frames found again, difference median %.3f mm, p95 %.3f mm; p95 '
-          'against the truth %.2f mm (live %.2f mm), fused RMSE %.2f mm'
+    accuracy_now, fused_rmse = accuracy(output, truth, first_frame(bag) * 1e-9 + 1.0)
+    print('camera 2 tracked again: %d of %d live poses of the filmed frames found again, difference median %.3f mm, '
+          'p95 %.3f mm; p95 against the truth %.2f mm (live %.2f mm), fused RMSE %.2f mm'
           % (len(common), len(live), np.median(differences) * 1e3, np.percentile(differences, 95) * 1e3,
-             accuracy_now['camera_2'], accuracy(bag, truth)[0]['camera_2'], fused_rmse))
+             accuracy_now['camera_2'], accuracy(bag, truth, first_frame(bag) * 1e-9 + 1.0)[0]['camera_2'], fused_rmse))
     assert len(common) >= 0.9 * len(live) and np.median(differences) < 1e-4
     assert accuracy_now['camera_2'] < 1.5 and fused_rmse < 0.6
     with rosbag.Bag(output) as new:

@@ -163,11 +163,12 @@ def video_cameras(bag_path, names):
     return found
 
 
-def retracked_frames(video_path, name, tracker_config, problems):
+def retracked_frames(video_path, name, tracker_config, problems, span=None):
     """([Frame] of camera `name`'s images in the video bag at `video_path` tracked again — the tracker
     node's detection (tycho_tracker.tracker.MarkerTracker) on every image, in recorded order —, [(time,
-    topic, raw message, None)] of the tracker's two outputs for the new bag). Images that cannot be
-    read are counted in `problems`."""
+    topic, raw message, None)] of the tracker's two outputs for the new bag). Only the images recorded
+    within `span` (start, end: genpy.Time; the summary bag's), if given. Images that cannot be read are
+    counted in `problems`."""
     import rosbag
     from cv_bridge import CvBridge
     from tycho_common.images import grey_frame, input_problem
@@ -176,7 +177,8 @@ def retracked_frames(video_path, name, tracker_config, problems):
     stamps = StampCheck(math.inf, math.inf)
     frames, outputs = [], []
     with rosbag.Bag(video_path) as bag:
-        for _, msg, t in bag.read_messages(topics=[VIDEO_TOPIC % name]):
+        start, end = span or (None, None)
+        for _, msg, t in bag.read_messages(topics=[VIDEO_TOPIC % name], start_time=start, end_time=end):
             what = 'tracker %s' % name
             problem = input_problem(msg, stamps, t.to_sec(), what)
             grey, problem = (None, problem) if problem else grey_frame(msg, bridge, what)
@@ -316,11 +318,13 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
 def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken, video=None):
     """Transformed of camera `name` of the bag at `bag_path` (one process per camera); with `video`
     (video bag path, tracker configuration), its frames tracked again from the video bag's images."""
+    import genpy
     import rosbag
     problems, frames, tracked = {}, None, []
-    if video is not None:
-        frames, tracked = retracked_frames(video[0], name, video[1], problems)
     with rosbag.Bag(bag_path) as bag:
+        if video is not None:     # the experiment is what the summary bag recorded
+            span = (genpy.Time.from_sec(bag.get_start_time()), genpy.Time.from_sec(bag.get_end_time()))
+            frames, tracked = retracked_frames(video[0], name, video[1], problems, span)
         camera = read_camera(bag, name, ticks, taken, frames)
     chosen = calibrations_of(camera, calibration_dir, params['use_camera_pose'], bag_path)
     return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel), tracked, problems)

@@ -82,6 +82,37 @@ def camera_errors(odom_messages, truths):
     return np.array(positions), np.array(yaws), unmatched
 
 
+def bag_odometry(path):
+    """({camera: {tag: [Odometry]}}, {tag: [fused Odometry]}) of a summary bag: every camera's poses
+    (/<camera>/epuck_<j>/odom) and the fused ones (/epuck_<j>/odometry/filtered)."""
+    import rosbag
+    from tycho_common.bags import CAMERA_POSE_TOPIC, FUSED_TOPIC
+    cameras, fused = {}, {}
+    with rosbag.Bag(path) as bag:
+        topics = [t for t in bag.get_type_and_topic_info().topics if CAMERA_POSE_TOPIC.match(t) or FUSED_TOPIC.match(t)]
+        for topic, msg, _ in bag.read_messages(topics=topics):
+            own, together = CAMERA_POSE_TOPIC.match(topic), FUSED_TOPIC.match(topic)
+            if own:
+                cameras.setdefault(own.group(1), {}).setdefault(int(own.group(2)), []).append(msg)
+            else:
+                fused.setdefault(int(together.group(1)), []).append(msg)
+    return cameras, fused
+
+
+def bag_accuracy(path, truth, cameras, since=0.0):
+    """({camera: p95 of its poses' position error, m}, fused position RMSE m) of the summary bag at
+    `path` against the simulator's ground truth {tag: [Odometry]}, for the camera names `cameras`;
+    only the poses stamped from `since` (s) on."""
+    own, fused = bag_odometry(path)
+    own = {name: {tag: [m for m in msgs if m.header.stamp.to_sec() >= since] for tag, msgs in tags.items()}
+           for name, tags in own.items()}
+    fused = {tag: [m for m in msgs if m.header.stamp.to_sec() >= since] for tag, msgs in fused.items()}
+    table = truth_by_stamp(truth)
+    per_camera = {name: p95(camera_errors(own.get(name, {}), table)[0]) for name in cameras}
+    errors = [e for tag, msgs in fused.items() if tag in truth for _, e, _ in fused_errors(msgs, TruthTrack(truth[tag]))]
+    return per_camera, rmse(errors)
+
+
 def p95(values):
     return float(np.percentile(values, 95)) if len(values) else float('nan')
 

@@ -77,11 +77,17 @@ def connection(name):
     return Sender(name, {'callerid': name})
 
 
-def test_a_topic_keeps_its_publisher_while_it_is_registered_and_sends():
+def source_lock(registered, now):
+    """(a SourceLock whose master has `registered` {topic: publishers}, its clock [now], what it said)."""
     from tycho_common.checks import SourceLock
+    clock, said = [now], []
+    return SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0]), \
+        clock, said
+
+
+def test_a_topic_keeps_its_publisher_while_it_is_registered_and_sends():
     registered = {'/camera_0/tracker/positions': {'/camera_0/tracker', '/play_1234'}}
-    clock, said = [100.0], []
-    lock = SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0])
+    lock, clock, said = source_lock(registered, 100.0)
     topic = '/camera_0/tracker/positions'
     tracker, play = connection('/camera_0/tracker'), connection('/play_1234')
     assert lock.problem(topic, tracker, 'x') is None
@@ -100,10 +106,8 @@ def test_a_topic_keeps_its_publisher_while_it_is_registered_and_sends():
 
 
 def test_a_connection_that_claims_the_sources_name_is_refused_while_the_source_sends():
-    from tycho_common.checks import SourceLock
     registered = {'/camera_2/tag_poses': {'/camera_2/transformer', '/intruder'}}
-    clock, said = [0.0], []
-    lock = SourceLock(lambda topic: registered.get(topic), idle_switch=2.0, say=said.append, clock=lambda: clock[0])
+    lock, clock, said = source_lock(registered, 0.0)
     topic = '/camera_2/tag_poses'
     transformer, forged = connection('/camera_2/transformer'), connection('/camera_2/transformer')
     assert lock.problem(topic, transformer, 'fusion') is None

@@ -185,8 +185,10 @@ def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, expe
     # The same images: the poses found again are the live tracker's (which read image_proc's grey
     # image; the video bag holds the colour one), within noise.
     import rosbag
-    with rosbag.Bag(video) as images:
-        filmed = {m.header.stamp.to_nsec() for _, m, _ in images.read_messages(topics=['/camera_2/camera/image_rect_color'])}
+    with rosbag.Bag(bag) as summary, rosbag.Bag(video) as images:      # the images of the summary's span
+        span = summary.get_start_time(), summary.get_end_time()
+        filmed = {m.header.stamp.to_nsec() for _, m, t in images.read_messages(topics=['/camera_2/camera/image_rect_color'])
+                  if span[0] <= t.to_sec() <= span[1]}
     live = {k: v for k, v in keyed(recorded_cameras['camera_2'], first_frame(bag) + 1000000000).items() if k[1] in filmed}
     again = keyed(cameras['camera_2'])
     common = sorted(set(live) & set(again))

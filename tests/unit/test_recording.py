@@ -23,13 +23,13 @@ def test_default_topics_are_the_originals_and_what_the_aruco_analysis_and_reproc
               '/camera_2/camera/image_rect_color', '/epuck_7/odometry/filtered', '/camera_1/tracker/positions_stamped',
               '/camera_1/epuck_33/odom', '/camera_1/tracker/marker_corners', '/camera_0/camera/image_rect_color',
               '/epuck_7/odometry/filtered/extra', '/tf', '/camera_2/view', '/camera_2/viewer', '/recorder/state',
-              '/camera_0/calibration', '/a/b/calibration']
-    # ... and what re-processing needs: the sub-pixel corners and the calibration in force.
+              '/camera_0/calibration', '/a/b/calibration', '/fusion/ticks', '/fusion/ticks/x']
+    # ... and what re-processing needs: the sub-pixel corners, the calibration in force, the fusion's ticks.
     assert matching(SUMMARY_TOPICS, topics) == ['/camera_0/calibration', '/camera_0/camera/image_rect_color/compressed',
                                                 '/camera_1/epuck_33/odom', '/camera_1/tracker/marker_corners',
                                                 '/camera_1/tracker/positions_stamped',
                                                 '/camera_12/camera/camera_info', '/camera_2/view',
-                                                '/epuck_7/odometry/filtered', '/recorder/state']
+                                                '/epuck_7/odometry/filtered', '/fusion/ticks', '/recorder/state']
     assert matching(video_topics(VIDEO_TOPICS, ['camera_2']), topics) == ['/camera_12/camera/camera_info',
                                                                           '/camera_2/camera/image_rect_color']
     # Cameras of any name (the arena description's); the video bag of the cameras it marks record_video.

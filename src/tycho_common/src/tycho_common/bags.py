@@ -3,11 +3,14 @@ recorder's confirmed recording began and ended (its state topic, recorded in the
 import os
 import re
 
-#: The summary bag's topics that readers pick by name: the fused poses, each camera's poses and the
-#: calibration each camera's transformer used.
+#: The summary bag's topics that readers pick by name: the fused poses, each camera's poses, the
+#: calibration each camera's transformer used, and the built-in fusion's record of its ticks; the
+#: video bag's images of a camera.
 FUSED_TOPIC = re.compile(r'^/epuck_([0-9]+)/odometry/filtered$')
 CAMERA_POSE_TOPIC = re.compile(r'^/([^/]+)/epuck_([0-9]+)/odom$')
 CALIBRATION_TOPIC = re.compile(r'^/([^/]+)/calibration$')
+TICKS_TOPIC = '/fusion/ticks'
+VIDEO_IMAGES = '/{camera}/camera/image_rect_color'
 RECORDER_STATE = 'tycho_msgs/RecorderState'
 NOT_CLOSED = ('still being recorded, or its recorder was killed: if nothing records it, make a copy and '
               '`rosbag reindex` the copy')

@@ -16,6 +16,7 @@ import signal
 import subprocess
 import time
 
+from tycho_common.bags import TICKS_TOPIC, VIDEO_IMAGES
 from tycho_common.checks import Problem
 
 # The original's topics, for cameras of any name ([^/]+: one namespace), and what re-processing needs:
@@ -24,9 +25,9 @@ from tycho_common.checks import Problem
 SUMMARY_TOPICS = ['/([^/]+)/camera/image_rect_color/compressed', '/([^/]+)/camera/camera_info',
                   '/epuck_(.*)/odometry/filtered', '/([^/]+)/tracker/positions_stamped',
                   '/([^/]+)/tracker/marker_corners', '/([^/]+)/calibration',
-                  '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', '/fusion/ticks', '/recorder/state']
+                  '/([^/]+)/epuck_([0-9]+)/odom', '/([^/]+)/view', re.escape(TICKS_TOPIC), '/recorder/state']
 #: {video}: each camera of the arena description with record_video (the original's camera 2).
-VIDEO_TOPICS = ['/{video}/camera/image_rect_color', '/([^/]+)/camera/camera_info']
+VIDEO_TOPICS = [VIDEO_IMAGES.replace('{camera}', '{video}'), '/([^/]+)/camera/camera_info']
 
 
 def video_topics(patterns, cameras):

@@ -19,10 +19,15 @@ with fusion robot_localization) has its ticks estimated from when the fused pose
 its frames' arrivals from when each camera's poses (epuck_<j>/odom) were: a frame the live fusion
 took a tick later or earlier than that differs by what one frame changes.
 
+With the experiment's video bag, the cameras whose images it holds are tracked again from them (the
+tracker node's MarkerTracker on every image of the summary bag's span) instead of reading their
+recorded frames.
+
 The new bag holds every message of the old one but those made again — /epuck_<j>/odometry/filtered,
-/<camera>/epuck_<j>/odom, /<camera>/tag_poses, /<camera>/view and /<camera>/calibration — and the new
-ones, each at the time the live system would have recorded it: fused poses at their tick, a camera's
-poses when its frame reached the fusion, the calibration and view from when they were in force.
+/fusion/ticks, /<camera>/epuck_<j>/odom, /<camera>/tag_poses, /<camera>/view, /<camera>/calibration,
+and a re-tracked camera's tracker outputs — and the new ones, each at the time the live system would
+have recorded it: fused poses and ticks at their tick, a camera's poses when its frame reached the
+fusion, the calibration and view from when they were in force.
 """
 import collections
 import concurrent.futures
@@ -37,7 +42,7 @@ import time
 import numpy as np
 import yaml
 
-from tycho_common.bags import CALIBRATION_TOPIC, CAMERA_POSE_TOPIC, FUSED_TOPIC
+from tycho_common.bags import CALIBRATION_TOPIC, CAMERA_POSE_TOPIC, FUSED_TOPIC, TICKS_TOPIC, VIDEO_IMAGES
 from tycho_common.checks import StampCheck
 from tycho_common.odometry import tag_poses_message, view_message
 from tycho_common.positions import CORNERS_TOPIC, POSITIONS_TOPIC, MalformedPositions, frame_of_message
@@ -51,8 +56,7 @@ from tycho_transformer.transform import CalibrationError
 from tycho_transformer.transformer import FrameTransformer, camera_geometry, keys_in_force
 
 FUSIONS = ('builtin',)
-TICKS_TOPIC, FUSION_TICK = '/fusion/ticks', 'tycho_msgs/FusionTick'
-VIDEO_TOPIC, IMAGE = '/%s/camera/image_rect_color', 'sensor_msgs/Image'
+FUSION_TICK, IMAGE = 'tycho_msgs/FusionTick', 'sensor_msgs/Image'
 MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC, re.compile('^%s$' % TICKS_TOPIC))
 _MADE_AGAIN_SUFFIXES = ('/tag_poses', '/view')
 ODOMETRY, CORNERS, POSITIONS = 'nav_msgs/Odometry', 'tycho_msgs/MarkerCorners', 'std_msgs/UInt32MultiArray'
@@ -146,7 +150,7 @@ def read_camera(bag, name, ticks=(), taken=None, frames=None):
 
 
 def video_cameras(bag_path, names):
-    """The cameras of `names` whose images (VIDEO_TOPIC) the video bag at `bag_path` holds;
+    """The cameras of `names` whose images (VIDEO_IMAGES) the video bag at `bag_path` holds;
     ReprocessError for a bag that is not there or holds none."""
     import rosbag
     if not os.path.isfile(bag_path):
@@ -156,10 +160,11 @@ def video_cameras(bag_path, names):
             topics = bag.get_type_and_topic_info().topics
     except (rosbag.ROSBagException, OSError) as error:
         raise ReprocessError('video bag %s: not a readable bag (%s)' % (bag_path, error))
-    found = [name for name in names if VIDEO_TOPIC % name in topics and topics[VIDEO_TOPIC % name].msg_type == IMAGE]
+    found = [name for name in names
+             if getattr(topics.get(VIDEO_IMAGES.format(camera=name)), 'msg_type', None) == IMAGE]
     if not found:
         raise ReprocessError('video bag %s has no images of %s (%s): not a video bag of this arena?'
-                             % (bag_path, ', '.join(names), VIDEO_TOPIC % 'NAME'))
+                             % (bag_path, ', '.join(names), VIDEO_IMAGES.format(camera='NAME')))
     return found
 
 
@@ -178,7 +183,7 @@ def retracked_frames(video_path, name, tracker_config, problems, span=None):
     frames, outputs = [], []
     with rosbag.Bag(video_path) as bag:
         start, end = span or (None, None)
-        for _, msg, t in bag.read_messages(topics=[VIDEO_TOPIC % name], start_time=start, end_time=end):
+        for _, msg, t in bag.read_messages(topics=[VIDEO_IMAGES.format(camera=name)], start_time=start, end_time=end):
             what = 'tracker %s' % name
             problem = input_problem(msg, stamps, t.to_sec(), what)
             grey, problem = (None, problem) if problem else grey_frame(msg, bridge, what)

@@ -1,6 +1,7 @@
 """Hostile input for the fuzz tests: messages of every kind the nodes read, wrong in every way a faulty
 driver, a stale bag or a typo'd script gets them wrong — a publisher that never answers, and one that
 sends whatever bytes it is given."""
+import io
 import math
 import socket
 import threading
@@ -184,6 +185,13 @@ def tcpros_header(fields):
     items = [('%s=%s' % kv).encode('utf-8') for kv in sorted(fields.items())]
     body = b''.join(len(item).to_bytes(4, 'little') + item for item in items)
     return len(body).to_bytes(4, 'little') + body
+
+
+def serialised(msg):
+    """A message's bytes, as a publisher sends them (without the length prefix)."""
+    buffer = io.BytesIO()
+    msg.serialize(buffer)
+    return buffer.getvalue()
 
 
 class ScriptedPublisher(object):

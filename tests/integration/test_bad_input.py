@@ -22,23 +22,34 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     from tycho_msgs.msg import MarkerCorners
     (tmp_path / 'camera_0_transformer.yaml').write_text(EXAMPLE_CALIBRATION)
     process = launch.start(None, os.path.join(HERE, 'launch', 'one_camera.launch'), calibration_dir=str(tmp_path))
+    positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
+    wait_for_subscribers(positions)
+    # A stray publisher speaks first (to the transformer, the topic's only subscriber yet), stamped a
+    # day ahead, then stays connected and silent: it does not hold the topic against the tracker's (here
+    # the test's) usable messages.
+    import rosgraph
+    from hostile import ScriptedPublisher, serialised
+    ahead = UInt32MultiArray(data=[ros.Time.now().secs + 86400, 0] + EXAMPLE_MESSAGE)
+    stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_0/tracker/positions_stamped', UInt32MultiArray._type,
+                              UInt32MultiArray._md5sum, [serialised(ahead)], caller_id='/stray')
+    wait_for_log(process.log_path, 'ahead of this node\'s clock', 20)
     recorder = TopicRecorder(ros, {'/camera_0/epuck_7/odom': Odometry,
                                    '/camera_0/tracker/positions_stamped': UInt32MultiArray,
                                    '/camera_0/tracker/marker_corners': MarkerCorners})
-    positions = ros.Publisher('/camera_0/tracker/positions_stamped', UInt32MultiArray, queue_size=10)
     images = ros.Publisher('/camera_0/camera/image_rect', Image, queue_size=10)
-    wait_for_subscribers(positions)
     wait_for_subscribers(images)
     recorder.wait_connected(30)
 
-    # The transformer: wrong lengths, an ID outside the dictionary, a foreign layout; then a good message.
+    # The transformer: an ID outside the dictionary (a usable message: it takes the topic from the
+    # stray), wrong lengths, a foreign layout; then a good message.
     now = ros.Time.now()
-    for bad in ([1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1], [now.secs, 2, 60] + EXAMPLE_MESSAGE[1:]):
+    for bad in ([now.secs, 2, 60] + EXAMPLE_MESSAGE[1:], [1], [1, 2, 3], [1, 2] + EXAMPLE_MESSAGE[:-1]):
         positions.publish(UInt32MultiArray(data=bad))
     foreign = MultiArrayLayout(dim=[MultiArrayDimension(label='pixels', size=9, stride=9)])
     positions.publish(UInt32MultiArray(layout=foreign, data=[1, 2] + EXAMPLE_MESSAGE))
     positions.publish(UInt32MultiArray(data=[now.secs, 5] + EXAMPLE_MESSAGE))
     recorder.wait_until(lambda m: m['/camera_0/epuck_7/odom'], 20, 'the transformer output')
+    stray.close()
     (odom,) = recorder.snapshot()['/camera_0/epuck_7/odom']
     assert (odom.header.stamp.secs, odom.header.stamp.nsecs) == (now.secs, 5)
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
@@ -81,6 +92,7 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     assert "skipped a 'no_such_encoding' image" in log and 'Publish bgr8, rgb8, mono8 or bayer_*' in log
     assert 'positions_stamped has 1 entries' in log and 'tag ID 60 is outside the dictionary' in log
     assert "positions_stamped with a layout (['pixels'])" in log
+    assert ('now taking /camera_0/tracker/positions_stamped from %s (nothing usable from /stray' % ros.get_name()) in log
 
 
 def test_missing_calibration_is_one_fatal_line_naming_file_and_command(ros, launch, tmp_path):

@@ -3,7 +3,6 @@ its caller id, one that sends once and stays connected and silent, a stray publi
 camera's only one, a frame of 10 000 poses; and simulated time that goes back (two `rosbag play
 --clock` runs in a row). The test plays the transformers: three robots circling, seen by the three
 cameras at 15 fps (camera 2 absolute, cameras 0 and 1 differential, as in ukf_tycho.yaml)."""
-import io
 import math
 import os
 import re
@@ -14,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from hostile import ScriptedPublisher
+from hostile import ScriptedPublisher, serialised
 from ros_helpers import cpu_seconds, log_lines, node_pid, wait_for, wait_for_log, wait_for_subscribers
 from tycho_common.probe import TopicRecorder
 
@@ -45,12 +44,6 @@ def frame_message(ros, t, robots, rng, offset=(0.0, 0.0)):
         x, y, yaw = np.add(circling(j, t), rng.normal(0, 5e-4, 3))
         poses.append((j, x + offset[0], y + offset[1], yaw))
     return tag_poses_message(ros.Time.from_sec(t), 'odom', poses, COVARIANCE)
-
-
-def serialised(msg):
-    buffer = io.BytesIO()
-    msg.serialize(buffer)
-    return buffer.getvalue()
 
 
 class Cameras(object):

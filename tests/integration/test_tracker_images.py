@@ -3,7 +3,6 @@ rospy and of a C++ publisher (image_transport's republish) tracked, the connecti
 tools; one publisher at a time (a second one refused while the first is registered and sends; one that
 is connected but silent, or never answers, locks nobody out); malformed messages skipped with a line
 and tracking going on."""
-import io
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import threading
 import numpy as np
 import pytest
 
-from hostile import ScriptedPublisher, SilentPublisher
+from hostile import ScriptedPublisher, serialised, SilentPublisher
 from ros_helpers import (EXAMPLE_CALIBRATION, forget_dead_nodes, image_message, log_lines, publish_until, wait_for,
                          wait_for_log, wait_for_subscribers)
 from tycho_common import aruco
@@ -169,12 +168,6 @@ def test_one_publisher_at_a_time_and_nobody_locked_out(ros, launch, tmp_path, ro
     recorder.stop()
     assert process.poll() is None
     assert not [line for line in log_lines(process.log_path) if 'Traceback' in line or 'unexpected error' in line]
-
-
-def serialised(msg):
-    stream = io.BytesIO()
-    msg.serialize(stream)
-    return stream.getvalue()
 
 
 def test_malformed_images_are_skipped_and_tracking_goes_on(ros, launch, tmp_path):

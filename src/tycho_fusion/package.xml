@@ -13,4 +13,5 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>tycho_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
 </package>

@@ -22,6 +22,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>tycho_transformer</exec_depend>
   <exec_depend>tycho_fusion</exec_depend>
+  <exec_depend>tycho_tracker</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>genpy</exec_depend>
 </package>

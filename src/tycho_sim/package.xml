@@ -14,4 +14,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>genpy</exec_depend>
+  <exec_depend>tycho_msgs</exec_depend>
 </package>

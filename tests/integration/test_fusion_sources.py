@@ -291,3 +291,27 @@ def test_two_bag_plays_in_a_row_are_both_fused(ros, launch, tmp_path):
                 'no diagnostics of %s during play %d' % (node, run + 1)
     went_back = [line for line in log_lines(process.log_path) if 'time went back' in line]
     assert len(went_back) == 1 and re.search(r'from 100[78]\.\d+ to 1000\.', went_back[0]), went_back
+
+
+@pytest.mark.parametrize('reader', ['fusion', 'consistency'])
+def test_a_stray_that_speaks_first_off_the_clock_does_not_hold_a_camera(ros, launch, reader):
+    # A stray publisher is the first to send camera 2's frames, stamped a day ahead, then stays
+    # connected and silent: the camera's transformer (the test) is taken at its first frame, not after
+    # the stray's idle time.
+    import rosgraph
+    from tycho_msgs.msg import TagPoses
+    process = launch.start(None, os.path.join(HERE, 'launch', reader + '.launch'))
+    wait_for(lambda: '/%s' % reader in dict(rosgraph.Master('/test').getSystemState()[1]).get('/camera_2/tag_poses', []),
+             30, '%s subscribed to camera 2' % reader)
+    ahead = frame_message(ros, time.time() + 86400, range(ROBOTS), np.random.default_rng(1))
+    stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_2/tag_poses', TagPoses._type, TagPoses._md5sum,
+                              [serialised(ahead)], caller_id='/stray')
+    wait_for_log(process.log_path, 'ahead of this node\'s clock', 20)
+    cameras = Cameras(ros, {2: list(range(ROBOTS))})
+    try:
+        wait_for_log(process.log_path, 'now taking /camera_2/tag_poses from %s' % ros.get_name(), 20)
+    finally:
+        cameras.stop()
+        stray.close()
+    log = open(process.log_path).read()
+    assert '(nothing usable from /stray' in log and 'refused a message from %s' % ros.get_name() not in log

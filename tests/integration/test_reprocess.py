@@ -207,4 +207,6 @@ def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, expe
 def test_a_bag_that_cannot_be_reprocessed_is_one_line(launch, tmp_path):
     log = reprocessed(launch, str(tmp_path / 'missing.bag'))
     assert 'reprocess: %s: no such bag' % (tmp_path / 'missing.bag') in log
+    log = reprocessed(launch, str(tmp_path / 'missing.bag'), fusion='robot_localization')
+    assert "parameter fusion = 'robot_localization': must be builtin" in log
     assert 'Traceback' not in log and not os.listdir(str(tmp_path))

@@ -264,10 +264,10 @@ Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken 
                                      'calibrations image_size problems tracked')
 Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
 (recorded), arrivals (k,) s, taken (k,) the recorded tick that took each (-1: not recorded), stamps
-(k, 2) secs and nsecs, counts (k,) poses each, ids and poses
-(n,) and (n, 3) x, y, yaw of them all, geometry (k,) which calibration made them; calibrations
-[(time, Calibration, CameraGeometry)]; image_size; problems {kind: (count, an example)}; tracked
-(re-tracked: the tracker's outputs for the new bag, retracked_frames)."""
+(k, 2) secs and nsecs, counts (k,) poses each, ids and poses (n,) and (n, 3) x, y, yaw of them all,
+geometry (k,) which calibration made them; calibrations [(time, Calibration, CameraGeometry)];
+image_size; problems {kind: (count, an example)}; tracked (re-tracked: the tracker's outputs for the
+new bag, retracked_frames)."""
 
 
 def transform_camera(camera, calibrations, params, tracked=(), problems=None):
@@ -287,10 +287,6 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
     delays = [camera.arrivals[f.stamp_ns] - f.received for f in camera.frames if f.stamp_ns in camera.arrivals]
     delay = float(np.median(delays)) if delays else 0.0
     problems, rows, which = {} if problems is None else problems, [], 0
-
-    def report(kind, text):
-        _count(problems, kind, text)
-
     for frame in camera.frames:
         while which + 1 < len(geometries) and geometries[which + 1][0] <= frame.received:
             which += 1
@@ -298,15 +294,15 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
         try:
             decoded, frame_size = frame_of_message(frame.message)
         except MalformedPositions as error:
-            report(error.kind, str(error))
+            _count(problems, error.kind, str(error))
             continue
         problem = stamps.problem(decoded.secs, decoded.nsecs, frame.received, 'transformer ' + camera.name)
         if problem:
-            report(*problem)
+            _count(problems, *problem)
             continue
         poses, _, frame_problems = transformer.poses(decoded, frame_size or image_size)
         for problem in frame_problems:
-            report(*problem)
+            _count(problems, *problem)
         if poses:
             rows.append((camera.arrivals.get(frame.stamp_ns, frame.received + delay), decoded.secs, decoded.nsecs,
                          which, poses, camera.taken.get(frame.stamp_ns, -1)))

@@ -53,7 +53,8 @@ def first_frame(path):
 
 def accuracy(path, truth, since=0.0):
     """({camera: p95 of its poses' position error, mm}, fused RMSE mm) of a summary bag, of the poses
-    stamped from `since` (s) on."""
+    stamped from `since` (s) on; stale fused poses (a robot no camera saw for a while: a re-tracked
+    camera may miss a tag for a few frames the live tracker found) left out by their covariance."""
     per_camera, fused = evaluation.bag_accuracy(path, truth, CAMERAS, since)
     return {name: value * 1e3 for name, value in per_camera.items()}, fused * 1e3
 

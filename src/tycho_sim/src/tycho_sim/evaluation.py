@@ -99,14 +99,20 @@ def bag_odometry(path):
     return cameras, fused
 
 
-def bag_accuracy(path, truth, cameras, since=0.0):
+STALE_SIGMA = 5e-3     # m: a fused pose whose stated standard deviation is larger is stale (no camera sees it)
+
+
+def bag_accuracy(path, truth, cameras, since=0.0, max_sigma=STALE_SIGMA):
     """({camera: p95 of its poses' position error, m}, fused position RMSE m) of the summary bag at
     `path` against the simulator's ground truth {tag: [Odometry]}, for the camera names `cameras`;
-    only the poses stamped from `since` (s) on."""
+    only the poses stamped from `since` (s) on, and of the fused ones only those the fusion states
+    within `max_sigma` (a stale robot is held where a camera last saw it: its error is how far it
+    has moved since, which its covariance says)."""
     own, fused = bag_odometry(path)
     own = {name: {tag: [m for m in msgs if m.header.stamp.to_sec() >= since] for tag, msgs in tags.items()}
            for name, tags in own.items()}
-    fused = {tag: [m for m in msgs if m.header.stamp.to_sec() >= since] for tag, msgs in fused.items()}
+    fused = {tag: [m for m in msgs if m.header.stamp.to_sec() >= since and m.pose.covariance[0] <= max_sigma ** 2]
+             for tag, msgs in fused.items()}
     table = truth_by_stamp(truth)
     per_camera = {name: p95(camera_errors(own.get(name, {}), table)[0]) for name in cameras}
     errors = [e for tag, msgs in fused.items() if tag in truth for _, e, _ in fused_errors(msgs, TruthTrack(truth[tag]))]

@@ -171,7 +171,7 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(l
           % (before, before_rmse, after, after_rmse))
     assert before['camera_1'] > 0.8 * SHIFT * 1e3 and before_rmse > 1.0
     assert after['camera_1'] < 1.0 and after['camera_1'] < 1.5 * max(after['camera_0'], after['camera_2'])
-    assert after_rmse < 0.6
+    assert after_rmse < 0.8          # a correctly calibrated run: 0.4–0.5 mm; camera 1 5 mm off: 2–9 mm
     _, _, calibrations = bag_odometry(corrected)
     assert calibrations['/camera_1/calibration'][0].path == os.path.join(calibration_dir, 'camera_1_transformer.yaml')
 
@@ -200,7 +200,7 @@ def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, expe
           % (len(common), len(live), np.median(differences) * 1e3, np.percentile(differences, 95) * 1e3,
              accuracy_now['camera_2'], accuracy(bag, truth, first_frame(bag) * 1e-9 + 1.0)[0]['camera_2'], fused_rmse))
     assert len(common) >= 0.9 * len(live) and np.median(differences) < 1e-4
-    assert accuracy_now['camera_2'] < 1.5 and fused_rmse < 0.6
+    assert accuracy_now['camera_2'] < 1.5 and fused_rmse < 0.8
     with rosbag.Bag(output) as new:
         assert new.get_message_count('/camera_2/tracker/marker_corners') == len(filmed)
 

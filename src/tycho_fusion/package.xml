@@ -14,4 +14,5 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>tycho_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 </package>

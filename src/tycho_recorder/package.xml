@@ -25,4 +25,5 @@
   <exec_depend>tycho_tracker</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>genpy</exec_depend>
+  <exec_depend>rospkg</exec_depend>
 </package>

@@ -57,23 +57,15 @@ def record(path, robots, seconds, seed):
 
 
 def fusion_launch(fusion, config, robots, directory):
-    """A launch file of the fusion alone, reading the recorded topics."""
-    if fusion == 'builtin':
-        body = ('<node pkg="tycho_fusion" type="fusion" name="fusion" output="screen" clear_params="true">'
-                '<rosparam command="load" file="%s"/><rosparam param="tags">%s</rosparam></node>'
-                % (config, list(range(robots))))
-    else:   # the filters multi_camera.launch's cameras node starts
-        import xml.etree.ElementTree as ElementTree
-        import yaml
-        from tycho_common.arena import load_arena
-        from tycho_launchers.pipelines import robot_localization_nodes
-        root = ElementTree.Element('launch')
-        with open(config) as stream:
-            robot_localization_nodes(load_arena(), yaml.safe_load(stream), range(robots), root)
-        body = ''.join(ElementTree.tostring(node, encoding='unicode') for node in root)
+    """A launch file of the fusion alone, reading the recorded topics (re-processing's)."""
+    import yaml
+    from tycho_common.arena import camera_names, load_arena
+    from tycho_recorder.refusion import fusion_launch_xml
+    with open(config) as stream:
+        settings = yaml.safe_load(stream)
     path = os.path.join(directory, 'fusion.launch')
     with open(path, 'w') as stream:
-        stream.write('<launch><param name="/use_sim_time" value="true"/>%s</launch>' % body)
+        stream.write(fusion_launch_xml(fusion, settings, camera_names(load_arena()), range(robots)))
     return path
 
 

@@ -59,6 +59,14 @@ def accuracy(path, truth, since=0.0):
     return {name: value * 1e3 for name, value in per_camera.items()}, fused * 1e3
 
 
+def installed(package):
+    import rospkg
+    try:
+        return bool(rospkg.RosPack().get_path(package))
+    except rospkg.ResourceNotFound:
+        return False
+
+
 def reprocessed(launch, bag, **args):
     """Runs reprocess.launch on `bag` to its end; its log."""
     process = launch.start('tycho_launchers', 'reprocess.launch', bag=bag, last_tag=ROBOTS - 1, **args)
@@ -176,6 +184,30 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(l
     assert calibrations['/camera_1/calibration'][0].path == os.path.join(calibration_dir, 'camera_1_transformer.yaml')
 
 
+@pytest.mark.parametrize('fusion', ['builtin', 'robot_localization'])
+def test_a_recording_fused_again_by_the_fusion_nodes_fed_by_a_play(launch, experiment, tmp_path, fusion):
+    if fusion == 'robot_localization' and not installed('robot_localization'):
+        pytest.skip('robot_localization is not installed here (Debian 12 does not package it)')
+    bag, _, truth = experiment
+    output = str(tmp_path / 'played.bag')
+    log = reprocessed(launch, bag, fusion=fusion, replay='true', rate=2.0, output=output)
+    assert 'at 2 × real time' in log and 'reprocess: wrote %s' % output in log, log[-3000:]
+    _, recorded_fused, _ = bag_odometry(bag)
+    _, fused, _ = bag_odometry(output)
+    start = first_frame(bag) + 1000000000
+    live, again = keyed(recorded_fused, start), keyed(fused, start)
+    common = sorted(set(live) & set(again))
+    differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
+    _, before_rmse = accuracy(bag, truth)
+    _, rmse = accuracy(output, truth)
+    print('%s fed by a play: %d of %d recorded poses at their stamps, differences median %.4f mm, p99 %.3f mm; '
+          'fused RMSE %.2f mm (recorded %.2f mm)' % (fusion, len(common), len(live), np.median(differences) * 1e3,
+                                                   np.percentile(differences, 99) * 1e3, rmse, before_rmse))
+    assert abs(rmse - before_rmse) < 0.2 * before_rmse       # the same calibration (camera 1 off): the same poses
+    if fusion == 'builtin':     # the node itself, on other ticks: a frame fused a tick earlier or later
+        assert len(common) >= 0.97 * len(live) and np.median(differences) < 1e-5
+
+
 def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, experiment, tmp_path):
     bag, video, truth = experiment
     output = str(tmp_path / 'retracked.bag')
@@ -209,5 +241,11 @@ def test_a_bag_that_cannot_be_reprocessed_is_one_line(launch, tmp_path):
     log = reprocessed(launch, str(tmp_path / 'missing.bag'))
     assert 'reprocess: %s: no such bag' % (tmp_path / 'missing.bag') in log
     log = reprocessed(launch, str(tmp_path / 'missing.bag'), fusion='robot_localization')
-    assert "parameter fusion = 'robot_localization': must be builtin" in log
+    if installed('robot_localization'):
+        assert 'reprocess: %s: no such bag' % (tmp_path / 'missing.bag') in log
+    else:           # said before anything is read
+        assert ('reprocess: fusion robot_localization: the package robot_localization is not installed' in log
+                and 're-fuse with fusion:=builtin' in log), log[-3000:]
+    log = reprocessed(launch, str(tmp_path / 'missing.bag'), fusion='ekf')
+    assert "parameter fusion = 'ekf'" in log
     assert 'Traceback' not in log and not os.listdir(str(tmp_path))

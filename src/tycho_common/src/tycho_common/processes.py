@@ -33,9 +33,9 @@ def stop_group(process, timeout=15.0):
         pass
 
 
-def start_roscore(ros_home):
-    """(process, env) of a new roscore on a free port using `ros_home`; this process's environment
-    is pointed at it too."""
+def start_roscore(ros_home, point_here=True):
+    """(process, env) of a new roscore on a free port using `ros_home`; with `point_here`, this
+    process's environment is pointed at it too."""
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI='http://127.0.0.1:%d' % port, ROS_HOME=ros_home,
                ROS_LOG_DIR=os.path.join(ros_home, 'log'), ROS_IP='127.0.0.1')
@@ -44,8 +44,9 @@ def start_roscore(ros_home):
     process = subprocess.Popen(['roscore', '-p', str(port)], env=env, stdout=log, stderr=subprocess.STDOUT,
                                start_new_session=True)
     log.close()
-    os.environ.update({k: env[k] for k in ('ROS_MASTER_URI', 'ROS_HOME', 'ROS_LOG_DIR', 'ROS_IP')})
-    os.environ.pop('ROS_HOSTNAME', None)
+    if point_here:
+        os.environ.update({k: env[k] for k in ('ROS_MASTER_URI', 'ROS_HOME', 'ROS_LOG_DIR', 'ROS_IP')})
+        os.environ.pop('ROS_HOSTNAME', None)
     import rosgraph
     deadline = time.time() + 30
     while not rosgraph.is_master_online(env['ROS_MASTER_URI']):

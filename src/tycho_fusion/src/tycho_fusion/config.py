@@ -1,8 +1,10 @@
 """The robot_localization keys the built-in fusion reads (the same ukf_tycho.yaml), checked once."""
 import collections
 import re
+import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+import yaml
 
 from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import DIAGNOSTIC_PARAMS
@@ -125,6 +127,18 @@ def camera_inputs(params, camera_names, topic='%s/odom'):
         for suffix, value in source.items():
             out['odom%d%s' % (k, suffix)] = topic % name if suffix == '' else value
     return out
+
+
+def robot_localization_nodes(names, settings, tags, root):
+    """robot_localization's filter of each tag j (ukf_localization_node ukf_se in namespace epuck_j) added
+    to `root`: `settings` (ukf_tycho_absolute.yaml's keys) with base_link_frame base_link_j and one input
+    per camera of `names`, /NAME/epuck_j/odom (tycho_fusion.config.camera_inputs)."""
+    for j in tags:
+        params = camera_inputs(settings, names, '/%%s/epuck_%d/odom' % j)
+        params['base_link_frame'] = '%s_%d' % (settings.get('base_link_frame', 'base_link'), j)
+        node = ElementTree.SubElement(root, 'node', pkg='robot_localization', type='ukf_localization_node',
+                                      name='ukf_se', ns='epuck_%d' % j, clear_params='true', output='screen')
+        ElementTree.SubElement(node, 'rosparam').text = yaml.safe_dump(params, default_flow_style=None)
 
 
 def camera_namespace(sensor_topic):

@@ -11,7 +11,7 @@ import yaml
 
 from tycho_common.arena import ArenaError, camera_names, load_arena
 from tycho_common.files import write_atomically
-from tycho_fusion.config import FusionConfigError, camera_inputs
+from tycho_fusion.config import FusionConfigError, robot_localization_nodes
 from tycho_launchers.rviz import rviz_config
 
 
@@ -73,18 +73,6 @@ def camera_pipelines_xml(arena, pipeline_file, shared, only=(), vimba_file=None,
     return ElementTree.tostring(root, encoding='unicode')
 
 
-def robot_localization_nodes(arena, settings, tags, root):
-    """robot_localization's filter of each tag j (ukf_localization_node ukf_se in namespace epuck_j) added
-    to `root`: `settings` (ukf_tycho_absolute.yaml's keys) with base_link_frame base_link_j and one input
-    per camera, /NAME/epuck_j/odom (tycho_fusion.config.camera_inputs)."""
-    for j in tags:
-        params = camera_inputs(settings, camera_names(arena), '/%%s/epuck_%d/odom' % j)
-        params['base_link_frame'] = '%s_%d' % (settings.get('base_link_frame', 'base_link'), j)
-        node = ElementTree.SubElement(root, 'node', pkg='robot_localization', type='ukf_localization_node',
-                                      name='ukf_se', ns='epuck_%d' % j, clear_params='true', output='screen')
-        ElementTree.SubElement(node, 'rosparam').text = yaml.safe_dump(params, default_flow_style=None)
-
-
 def pipelines_xml_of(params, launch_dir, rviz_file=None):
     """(the cameras started, launch XML) of the cameras node's parameters {arena, pipeline, args, only,
     robot_localization: {config, first_tag, last_tag}, rviz, rviz_config}; the per-camera launch file
@@ -102,7 +90,7 @@ def pipelines_xml_of(params, launch_dir, rviz_file=None):
             with open(fusion['config']) as stream:
                 settings = yaml.safe_load(stream)
             tags = range(int(fusion['first_tag']), int(fusion['last_tag']) + 1)
-            robot_localization_nodes(arena, settings, tags, root)
+            robot_localization_nodes(camera_names(arena), settings, tags, root)
         except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, FusionConfigError) as error:
             raise ArenaError('robot_localization configuration %s: %s' % (fusion, error))
     if params.get('rviz'):

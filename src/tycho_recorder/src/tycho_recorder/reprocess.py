@@ -37,6 +37,8 @@ import math
 import multiprocessing
 import os
 import re
+import shutil
+import tempfile
 import time
 
 import numpy as np
@@ -55,7 +57,7 @@ from tycho_transformer.calibration import calibration_file, read_calibration_fil
 from tycho_transformer.transform import CalibrationError
 from tycho_transformer.transformer import FrameTransformer, camera_geometry, keys_in_force
 
-FUSIONS = ('builtin',)
+FUSIONS = ('builtin', 'robot_localization')
 FUSION_TICK, IMAGE = 'tycho_msgs/FusionTick', 'sensor_msgs/Image'
 MADE_AGAIN = (FUSED_TOPIC, CAMERA_POSE_TOPIC, CALIBRATION_TOPIC, re.compile('^%s$' % TICKS_TOPIC))
 _MADE_AGAIN_SUFFIXES = ('/tag_poses', '/view')
@@ -194,7 +196,7 @@ def retracked_frames(video_path, name, tracker_config, problems, span=None):
             positions, corners = tracker.messages(grey, stamp.secs, stamp.nsecs, msg.header.frame_id)
             corners.header.stamp = stamp
             frames.append(Frame(t.to_sec(), stamp.to_nsec(), corners))
-            outputs += [(t.to_sec(), '/%s/%s' % (name, topic), _raw(output), None)
+            outputs += [(t.to_sec(), '/%s/%s' % (name, topic), raw_message(output), None)
                         for topic, output in ((POSITIONS_TOPIC, positions), (CORNERS_TOPIC, corners))]
     return frames, outputs
 
@@ -412,7 +414,7 @@ def fused_messages(config, engine, params, transformed, ticks, problems):
         estimates, tick_problems = fuse_tick(engine, due, float(tick), stamps, views, names)
         record = FusionTick(cameras=[camera_of[sensor] for sensor, _ in due], stamps=[msg.header.stamp for _, msg in due])
         record.header.stamp = genpy.Time(*split_stamps([tick])[0])
-        yield float(tick), TICKS_TOPIC, _raw(record)[1]
+        yield float(tick), TICKS_TOPIC, raw_message(record)[1]
         for problem in tick_problems:
             _count(problems, *problem)
         if estimates:
@@ -458,30 +460,34 @@ def made_again(topic):
     return any(pattern.match(topic) for pattern in MADE_AGAIN) or topic.endswith(_MADE_AGAIN_SUFFIXES)
 
 
-def _raw(msg):
+def raw_message(msg):
     """rosbag's raw form of a message."""
     buffer = io.BytesIO()
     msg.serialize(buffer)
     return msg._type, buffer.getvalue(), msg._md5sum, None, type(msg)
 
 
-def _calibration_messages(transformed, calibration_class):
-    """(time, topic, raw message, connection header) of every camera's calibration and view, each
-    latched, in time order."""
+def calibration_messages(done):
+    """(time, topic, raw message, connection header) of a camera's calibration and view (a Transformed),
+    each latched, in time order."""
+    from tycho_msgs.msg import CalibrationFile
     items = []
-    for done in transformed:
-        for time_, calibration, geometry in done.calibrations:
-            message = calibration_class(path=calibration.path, yaml=yaml.safe_dump(calibration.values,
-                                                                                  default_flow_style=None))
-            message.header.stamp = _time(time_)
-            view = view_message(_time(time_), 'odom', geometry.camera.view(done.image_size))
-            for topic, msg in (('/%s/calibration' % done.name, message), ('/%s/view' % done.name, view)):
-                header = dict(LATCHED, topic=topic, type=msg._type, md5sum=msg._md5sum, message_definition=msg._full_text)
-                items.append((max(time_, 0.0), topic, _raw(msg), header))
-    return sorted(items, key=lambda item: item[0])
+    for time_, calibration, geometry in done.calibrations:
+        message = CalibrationFile(path=calibration.path, yaml=yaml.safe_dump(calibration.values, default_flow_style=None))
+        message.header.stamp = _time(time_)
+        view = view_message(_time(time_), 'odom', geometry.camera.view(done.image_size))
+        for topic, msg in (('/%s/calibration' % done.name, message), ('/%s/view' % done.name, view)):
+            header = dict(LATCHED, topic=topic, type=msg._type, md5sum=msg._md5sum, message_definition=msg._full_text)
+            items.append((max(time_, 0.0), topic, raw_message(msg), header))
+    return items
 
 
-def _pose_messages(done, odometry):
+def view_messages(done):
+    """calibration_messages' views alone."""
+    return [item for item in calibration_messages(done) if item[1].endswith('/view')]
+
+
+def pose_messages(done, odometry):
     """(time, topic, raw message, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival order."""
     for arrival, message, covariance in frame_poses_of(done):
         for tag, data in zip(message.tags, camera_odometry_bytes(message, covariance)):
@@ -491,21 +497,80 @@ def _pose_messages(done, odometry):
 Summary = collections.namedtuple('Summary', 'output frames fused problems seconds')
 
 
+class _OfflineFusion(object):
+    """The built-in fusion of fused_messages in a process of its own, sending what it makes through a
+    pipe: `messages` yields them as the writer merges them (time, topic, raw message, None)."""
+
+    def __init__(self, context, config, engine, fusion_params, transformed, ticks, problems):
+        from nav_msgs.msg import Odometry
+        from tycho_msgs.msg import FusionTick
+        self.receiving, sending = context.Pipe(duplex=False)
+        self.process = context.Process(target=_fuse_into, daemon=True,
+                                       args=(sending, config, engine, fusion_params, transformed, ticks))
+        self.process.start()
+        sending.close()
+        self.messages = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry) if topic != TICKS_TOPIC else
+                          (FUSION_TICK, data, FusionTick._md5sum, None, FusionTick), None)
+                         for t, topic, data in _received(self.receiving, problems))
+
+    def close(self):
+        self.process.join(5.0)
+        if self.process.is_alive():
+            self.process.terminate()
+        self.receiving.close()
+
+
+class _PlayedFusion(object):
+    """The fusion nodes fed by a play of the transformed cameras' poses (tycho_recorder.refusion), done
+    before the writing starts: `messages` yields what they published, from the bag it was recorded in."""
+
+    def __init__(self, fusion, settings, names, tags, transformed, rate, say):
+        import rosbag
+        from tycho_recorder import refusion
+        self.workdir = tempfile.mkdtemp(prefix='tycho-refusion-')
+        try:
+            played = os.path.join(self.workdir, 'input.bag')
+            if refusion.write_input_bag(played, refusion.played_inputs(fusion, transformed, tags)) is None:
+                raise ReprocessError('no camera has a pose to fuse')
+            reads, publishes = refusion.fusion_topics(fusion, names, tags)
+            recorded = os.path.join(self.workdir, 'fused.bag')
+            refusion.play_into_fusion(played, refusion.fusion_launch_xml(fusion, settings, names, tags), reads,
+                                      publishes, recorded, rate, self.workdir, say)
+            self.bag = rosbag.Bag(recorded)
+        except BaseException:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+            raise
+        self.messages = ((t.to_sec(), topic, raw, header, t) for topic, raw, t, header in
+                         self.bag.read_messages(raw=True, return_connection_header=True))
+
+    def close(self):
+        self.bag.close()
+        shutil.rmtree(self.workdir, ignore_errors=True)
+
+
 def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_params, calibration_dir='', output='',
-              progress=None, video_bag='', tracker_config=None):
+              progress=None, video_bag='', tracker_config=None, fusion='builtin', played=False, rate=1.0):
     """Re-processes the summary bag at `bag_path` for the cameras `names` (the arena description's, in
     its order); writes the new bag (output_path) through BAG.active, renamed when complete. With
     `video_bag`, the cameras whose images it holds are tracked again from them (`tracker_config`: the
-    tracker's parameters, as tracker_detector.yaml), and their tracker outputs too are new. Summary:
-    its path, frames per camera, fused poses written, problems {camera or 'fusion': {kind: (count,
-    example)}}, seconds taken. ReprocessError for what cannot be done. The cameras are transformed in
-    processes of their own, and the fusion runs in one while this one writes."""
+    tracker's parameters, as tracker_detector.yaml), and their tracker outputs too are new. The
+    fusion: `fusion_settings` (robot_localization's keys) and `fusion_params` (the built-in fusion's
+    own, tycho_fusion.config.FUSION_PARAMS read; its tags are the ones fused). The built-in fusion
+    runs without ROS, in a process of its own while this one writes; robot_localization, or the
+    built-in one when `played`, runs as nodes fed by a play at `rate` (tycho_recorder.refusion).
+    Summary: its path, frames per camera, fused poses written, problems {camera or 'fusion': {kind:
+    (count, example)}}, seconds taken. ReprocessError for what cannot be done."""
     import genpy
     import rosbag
     from nav_msgs.msg import Odometry
-    from tycho_msgs.msg import CalibrationFile, FusionTick
     began = time.monotonic()
     say = progress or (lambda text: None)
+    if fusion not in FUSIONS:
+        raise ReprocessError('fusion %s: must be one of %s' % (fusion, ', '.join(FUSIONS)))
+    played = played or fusion != 'builtin'
+    if played:
+        from tycho_recorder.refusion import require_fusion
+        require_fusion(fusion)
     if not os.path.isfile(bag_path):
         raise ReprocessError('%s: no such bag' % bag_path)
     target = output_path(bag_path, output)
@@ -513,7 +578,7 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
         source = rosbag.Bag(bag_path)
     except (rosbag.ROSBagException, OSError) as error:
         raise ReprocessError('%s: not a readable bag (%s); a .bag.active file must be reindexed first' % (bag_path, error))
-    config, engine = fusion_of(fusion_settings, fusion_params, names)
+    config, engine = (None, None) if played else fusion_of(fusion_settings, fusion_params, names)
     retracked = video_cameras(video_bag, names) if video_bag else []
     context = multiprocessing.get_context('fork')
     with source:
@@ -533,23 +598,22 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
                                 taken.get(name), (video_bag, tracker_config or {}) if name in retracked else None)
                     for name in names]
             transformed = [job.result() for job in jobs]
-        arrivals = [done.arrivals for done in transformed if len(done.arrivals)]
-        ticks = tick_times(known, 1.0 / config.frequency, min(a[0] for a in arrivals),
-                           max([end] + [a[-1] for a in arrivals]), exact) if arrivals else []
         for done in transformed:
             say('%s: %d frames %stransformed with %s' % (done.name, done.frames, 'tracked again from %s and '
                                                          % video_bag if done.tracked else '', done.calibrations[-1][1].path))
-        receiving, sending = context.Pipe(duplex=False)
-        fusion = context.Process(target=_fuse_into, args=(sending, config, engine, fusion_params, transformed, ticks),
-                                 daemon=True)
-        fusion.start()
-        sending.close()
         fusion_problems, written = {}, 0
-        fused = ((t, topic, (ODOMETRY, data, Odometry._md5sum, None, Odometry) if topic != TICKS_TOPIC else
-                  (FUSION_TICK, data, FusionTick._md5sum, None, FusionTick), None)
-                 for t, topic, data in _received(receiving, fusion_problems))
-        new = heapq.merge(iter(_calibration_messages(transformed, CalibrationFile)), fused,
-                          *([_pose_messages(done, Odometry) for done in transformed]
+        if played:
+            fused = _PlayedFusion(fusion, fusion_settings if fusion != 'builtin' else dict(fusion_settings, **fusion_params),
+                                  names, fusion_params['tags'], transformed, rate, say)
+        else:
+            arrivals = [done.arrivals for done in transformed if len(done.arrivals)]
+            ticks = tick_times(known, 1.0 / config.frequency, min(a[0] for a in arrivals),
+                               max([end] + [a[-1] for a in arrivals]), exact) if arrivals else []
+            fused = _OfflineFusion(context, config, engine, fusion_params, transformed, ticks, fusion_problems)
+        calibrations = sorted((item for done in transformed for item in calibration_messages(done)),
+                              key=lambda item: item[0])
+        new = heapq.merge(iter(calibrations), fused.messages,
+                          *([pose_messages(done, Odometry) for done in transformed]
                             + [iter(sorted(done.tracked, key=lambda item: item[0])) for done in transformed]),
                           key=lambda item: item[0])
         tracked_again = {'/%s/%s' % (name, topic) for name in retracked for topic in (CORNERS_TOPIC, POSITIONS_TOPIC)}
@@ -565,10 +629,7 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
                     written += FUSED_TOPIC.match(item[1]) is not None
             os.replace(partial, target)
         finally:
-            fusion.join(5.0)
-            if fusion.is_alive():
-                fusion.terminate()
-            receiving.close()
+            fused.close()
             if os.path.exists(partial):
                 os.remove(partial)
     problems = {done.name: done.problems for done in transformed if done.problems}

@@ -126,8 +126,11 @@ def main():
     parser.add_argument('--realism', default='default')
     parser.add_argument('--calibration-frames', type=int, default=3000, help='most frames the calibration may take')
     parser.add_argument('--min-placements', type=int, default=POSE_DEFAULTS.min_placements)
+    parser.add_argument('--max-view-error', type=float, default=POSE_DEFAULTS.max_view_error_mm,
+                        help='mm: the calibration goes on until its pose leaves no more uncertainty in the view')
     args = parser.parse_args()
-    results = calibrate(args.seed, args.realism, POSE_DEFAULTS._replace(min_placements=args.min_placements),
+    results = calibrate(args.seed, args.realism, POSE_DEFAULTS._replace(min_placements=args.min_placements,
+                                                                        max_view_error_mm=args.max_view_error),
                         args.calibration_frames)
     track(results, args.seed, args.realism, args.frames)
     cost(results)

@@ -223,13 +223,14 @@ def test_ticks_are_where_the_outputs_were_recorded_and_regular_between():
 
 def test_camera_poses_are_serialised_as_the_transformer_publishes_them():
     import genpy
-    from tycho_common.odometry import planar_odometry, tag_poses_message
+    from tycho_common.odometry import planar_odometry
     covariance = np.arange(36) * 1e-7
-    message = tag_poses_message(genpy.Time(12, 345), 'odom', [(3, 0.5, -0.25, 2.5), (7, 1.0, 2.0, -3.0)], np.eye(3).ravel())
-    for tag, data in zip(message.tags, camera_odometry_bytes(message, covariance)):
+    poses = [(3, 0.5, -0.25, 2.5), (7, 1.0, 2.0, -3.0)]
+    found = camera_odometry_bytes((12, 345), 'odom', [p[0] for p in poses], [p[1:] for p in poses], covariance)
+    assert len(found) == 2
+    for (tag, x, y, yaw), data in zip(poses, found):
         buffer = io.BytesIO()
-        planar_odometry(genpy.Time(12, 345), 'odom', 'base_link_%d' % tag.id, tag.x, tag.y, tag.yaw,
-                        covariance).serialize(buffer)
+        planar_odometry(genpy.Time(12, 345), 'odom', 'base_link_%d' % tag, x, y, yaw, covariance).serialize(buffer)
         assert data == buffer.getvalue()
 
 

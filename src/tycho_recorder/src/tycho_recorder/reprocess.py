@@ -359,17 +359,17 @@ def _frames_of_sensor(done, sensor, ticks):
         yield index, arrival, sensor, message
 
 
-def camera_odometry_bytes(message, covariance):
-    """The serialised /<camera>/epuck_<j>/odom messages of one frame's TagPoses, as the transformer
-    publishes them (tycho_common.odometry.planar_odometry: the pose, its covariance, no twist)."""
-    body = np.zeros((len(message.tags), ODOMETRY_DOUBLES))
-    yaw = np.array([t.yaw for t in message.tags])
-    body[:, 0], body[:, 1] = [t.x for t in message.tags], [t.y for t in message.tags]
-    body[:, 5], body[:, 6] = np.sin(yaw / 2.0), np.cos(yaw / 2.0)
+def camera_odometry_bytes(stamp, frame_id, ids, poses, covariance):
+    """The serialised /<camera>/epuck_<j>/odom messages of one frame's tags `ids` (n,) at `poses` (n, 3:
+    x, y, yaw), stamped (secs, nsecs), as the transformer publishes them
+    (tycho_common.odometry.planar_odometry: the pose, its covariance, no twist)."""
+    poses = np.asarray(poses, np.float64).reshape(-1, 3)
+    body = np.zeros((len(poses), ODOMETRY_DOUBLES))
+    body[:, 0], body[:, 1] = poses[:, 0], poses[:, 1]
+    body[:, 5], body[:, 6] = np.sin(poses[:, 2] / 2.0), np.cos(poses[:, 2] / 2.0)
     body[:, 7:43] = covariance
-    stamp = message.header.stamp
-    return odometry_bytes_batch([(stamp.secs, stamp.nsecs, message.header.frame_id, 'base_link_%d' % t.id)
-                                 for t in message.tags], body)
+    secs, nsecs = int(stamp[0]), int(stamp[1])
+    return odometry_bytes_batch([(secs, nsecs, frame_id, 'base_link_%d' % j) for j in ids], body)
 
 
 def fusion_of(settings, params, names):
@@ -489,9 +489,14 @@ def view_messages(done):
 
 def pose_messages(done, odometry):
     """(time, topic, raw message, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival order."""
-    for arrival, message, covariance in frame_poses_of(done):
-        for tag, data in zip(message.tags, camera_odometry_bytes(message, covariance)):
-            yield arrival, '/%s/epuck_%d/odom' % (done.name, tag.id), (ODOMETRY, data, odometry._md5sum, None, odometry), None
+    ends = np.cumsum(done.counts)
+    for k, count in enumerate(done.counts.tolist()):
+        rows = slice(ends[k] - count, ends[k])
+        ids = done.ids[rows].tolist()
+        covariance = done.calibrations[done.geometry[k]][2].covariance
+        for j, data in zip(ids, camera_odometry_bytes(done.stamps[k], 'odom', ids, done.poses[rows], covariance)):
+            yield (float(done.arrivals[k]), '/%s/epuck_%d/odom' % (done.name, j),
+                   (ODOMETRY, data, odometry._md5sum, None, odometry), None)
 
 
 Summary = collections.namedtuple('Summary', 'output frames fused problems seconds')

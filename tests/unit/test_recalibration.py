@@ -77,3 +77,21 @@ def test_markers_are_paired_with_the_other_cameras_poses_at_their_time():
     assert found.ids.tolist() == [3]                  # tag 9: no other camera saw it; t = 0.2: past b's frames
     assert found.points[0] == pytest.approx((0.1 / 15.0 + 0.0005, 0.5))    # the median of b and c
     assert found.pixels.tolist() == [[100.0, 200.0]]
+
+
+def test_the_cameras_scale_error_does_not_become_this_cameras_height_when_it_is_held():
+    # The cameras that place the points see the arena 0.05 % too large about its origin (a camera 3 m
+    # up with its height 1.5 mm off): fitted freely, this camera's height takes that on and its poses
+    # the other cameras' error; held at its board height, it keeps its own scale.
+    truth = camera()
+    points = gcps(truth, noise=0.1e-3)
+    points = points._replace(points=points.points * 1.0005)
+    free, _, _ = recalibrate(MATRIX, SIZE, TAG_HEIGHT, points)
+    held, _, _ = recalibrate(MATRIX, SIZE, TAG_HEIGHT, points, centre_height=truth.centre[2])
+    assert held.model.centre[2] == pytest.approx(truth.centre[2], abs=1e-6)
+    assert abs(free.model.centre[2] - truth.centre[2]) > 0.5e-3
+    pixels = np.array([[u, v] for u in np.linspace(50, SIZE[0] - 50, 9) for v in np.linspace(50, SIZE[1] - 50, 7)])
+    def worst(fit):
+        return np.hypot(*(fit.model.arena_from_pixels(pixels) - truth.arena_from_pixels(pixels)).T).max()
+    print('largest error in the view: free %.2f mm, held %.2f mm' % (worst(free) * 1e3, worst(held) * 1e3))
+    assert worst(held) < 0.6 * worst(free)

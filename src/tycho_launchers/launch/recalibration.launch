@@ -11,6 +11,7 @@
   <arg name="duration" default="60" doc="s of moving robots to collect"/>
   <arg name="min_tags" default="8" doc="different tags needed among the pairs of a marker and another camera's pose"/>
   <arg name="min_cells" default="8" doc="cells of a 4 x 3 grid of the image the pairs must cover"/>
+  <arg name="keep_height" default="true" doc="true: the camera's height stays what its calibration says (the other cameras' scale errors would become it); false: fitted too, for a mount that sagged"/>
 
   <node ns="$(arg camera)" pkg="tycho_transformer" type="recalibrator" name="recalibrator" output="screen"
         required="true" clear_params="true">
@@ -19,5 +20,6 @@
     <param name="duration" value="$(arg duration)"/>
     <param name="min_tags" value="$(arg min_tags)"/>
     <param name="min_cells" value="$(arg min_cells)"/>
+    <param name="keep_height" value="$(arg keep_height)"/>
   </node>
 </launch>

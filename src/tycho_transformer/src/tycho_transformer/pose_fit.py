@@ -34,6 +34,7 @@ fit's own uncertainty leaves anywhere in the image on the tag plane; the placeme
 
 GRID = (4, 3)                 # cells across and down the image for the coverage of the placements
 ITERATIONS = 30
+HEIGHT_HELD_M = 1e-6          # the optical centre's height, when held, counts as a pixel's error per this many m
 
 
 def _small_rotation(w):
@@ -51,12 +52,13 @@ def _moved(camera, delta):
 
 class _Problem(object):
     """The unknowns: the camera (rotation, translation) and each placement's (x, y, yaw) on the plane
-    z = height; `local` (K, 2): the pattern's points in its own frame."""
+    z = height; `local` (K, 2): the pattern's points in its own frame; `centre_height`: the optical
+    centre's height to hold (one more residual), or None."""
 
-    def __init__(self, matrix, height, reference_points, reference_pixels, placements, local):
+    def __init__(self, matrix, height, reference_points, reference_pixels, placements, local, centre_height=None):
         self.matrix, self.height, self.local = matrix, height, local
         self.reference_points, self.reference_pixels = reference_points, reference_pixels
-        self.placements = placements
+        self.placements, self.centre_height = placements, centre_height
 
     def project(self, camera, points):
         rotation, translation = camera
@@ -71,6 +73,10 @@ class _Problem(object):
 
     def residuals(self, camera, poses):
         reference = (self.project(camera, self.reference_points) - self.reference_pixels).reshape(-1)
+        if self.centre_height is not None:
+            rotation, translation = camera
+            held = ((-rotation.T @ translation)[2] - self.centre_height) / HEIGHT_HELD_M
+            reference = np.append(reference, held)
         placed = (self.project(camera, self.on_plane(poses)) - self.placements).reshape(len(poses), 2 * len(self.local))
         return reference, placed
 
@@ -149,11 +155,13 @@ def coverage(points, size, grid=GRID):
     return cells
 
 
-def fit_camera_pose(matrix, size, plane_height, tag_height, reference_points, reference_pixels, placements, local):
+def fit_camera_pose(matrix, size, plane_height, tag_height, reference_points, reference_pixels, placements, local,
+                    centre_height=None):
     """PoseFit of a camera with rectified pinhole `matrix` (3 × 3) and images of `size`: from
     reference_points (M, 3) of the arena frame on the plane z = plane_height seen at reference_pixels
     (M, 2), and placements (S, K, 2): the pixels of a pattern whose points lie at `local` (K, 2) in its
-    own frame, somewhere on that plane; the model's tag plane at tag_height. None if PnP finds no pose."""
+    own frame, somewhere on that plane; the model's tag plane at tag_height. With `centre_height`, the
+    optical centre is held at that height (m, arena frame). None if PnP finds no pose."""
     matrix = np.asarray(matrix, np.float64)
     reference_points = np.asarray(reference_points, np.float64).reshape(-1, 3)
     reference_pixels = np.asarray(reference_pixels, np.float64).reshape(-1, 2)
@@ -164,7 +172,7 @@ def fit_camera_pose(matrix, size, plane_height, tag_height, reference_points, re
     ok, rvecs, tvecs, _ = cv2.solvePnPGeneric(flat, reference_pixels, matrix, None, flags=cv2.SOLVEPNP_IPPE)
     if not ok or not len(rvecs):
         return None
-    problem = _Problem(matrix, plane_height, reference_points, reference_pixels, placements, local)
+    problem = _Problem(matrix, plane_height, reference_points, reference_pixels, placements, local, centre_height)
     best = None
     for rvec, tvec in zip(rvecs, tvecs):
         rotation = _small_rotation(rvec)
@@ -174,6 +182,7 @@ def fit_camera_pose(matrix, size, plane_height, tag_height, reference_points, re
             best = solved
     (rotation, translation), poses, cost, covariance = best
     r_ref, r_pl = problem.residuals((rotation, translation), poses)
+    r_ref = r_ref[:2 * len(reference_pixels)]           # the reprojection errors alone
     model = CameraModel(matrix, rotation, translation, size, tag_height)
     variance = cost / max(len(r_ref) + r_pl.size - 6 - poses.size, 1)
     seen = model.arena_from_pixels(reference_pixels, plane_height)

@@ -47,10 +47,13 @@ def control_points(own, others):
                          np.array(ids, int))
 
 
-def recalibrate(matrix, size, tag_height, gcps, settings=RECALIBRATION_DEFAULTS, what='the camera'):
+def recalibrate(matrix, size, tag_height, gcps, settings=RECALIBRATION_DEFAULTS, what='the camera', centre_height=None):
     """(PoseFit, the original's similarity fitted to the same points, the points used) of a camera
-    with rectified pinhole `matrix` and images of `size`, from ControlPoints on the tag plane;
-    RecalibrationError saying what is missing."""
+    with rectified pinhole `matrix` and images of `size`, from ControlPoints on the tag plane, its
+    optical centre held at `centre_height` (m) if given; RecalibrationError saying what is missing.
+    Why hold it: a scale error of the cameras that place the points (their own heights' errors) moves
+    this camera's fitted height by as much, and nothing in the points tells the two apart; a bump turns
+    and shifts a camera, its height is what the board calibration found."""
     tags, count = len(set(gcps.ids.tolist())), len(gcps.points)
     if count == 0:
         raise RecalibrationError('%s: no tag it saw was seen by another camera at the same time: it overlaps no '
@@ -68,7 +71,7 @@ def recalibrate(matrix, size, tag_height, gcps, settings=RECALIBRATION_DEFAULTS,
                                                                                settings.min_cells))
     keep = np.ones(count, bool)
     for _ in range(2):
-        fit = _fit(matrix, size, tag_height, gcps.points[keep], gcps.pixels[keep])
+        fit = _fit(matrix, size, tag_height, gcps.points[keep], gcps.pixels[keep], centre_height)
         if fit is None:
             raise RecalibrationError('%s: no camera pose fits the tags seen by another camera too' % what)
         off = np.hypot(*(fit.model.project(_on_plane(gcps.points, tag_height)) - gcps.pixels).T)
@@ -87,6 +90,6 @@ def _on_plane(points, height):
     return np.concatenate([points, np.full((len(points), 1), height)], axis=1)
 
 
-def _fit(matrix, size, tag_height, points, pixels):
+def _fit(matrix, size, tag_height, points, pixels, centre_height):
     return fit_camera_pose(matrix, size, tag_height, tag_height, _on_plane(points, tag_height), pixels,
-                           np.zeros((0, 1, 2)), np.zeros((1, 2)))
+                           np.zeros((0, 1, 2)), np.zeros((1, 2)), centre_height)

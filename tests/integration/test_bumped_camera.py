@@ -29,9 +29,9 @@ BUMP_AT, SHIFT, YAW = 20.0, (0.005, -0.002, 0.0), math.radians(0.3)
 END = BUMP_AT + 10.0
 ALARM_WITHIN = 5.0         # s
 COLLECT = 60.0             # s of moving robots for the recalibration
-# Camera 1's per-camera p95 after it (m). With the board it is 0.6 mm; from the robots it takes on the
-# other cameras' errors where it overlaps them (camera 2's scale, 0.04 %): 0.93 mm measured.
-P95 = 1.2e-3
+# Camera 1's per-camera p95 after it (m; the goal 0.7 mm). With the board it is 0.6 mm; from the robots,
+# its height kept, 0.62 mm measured (fitting the height too, it took on camera 2's scale error: 0.93 mm).
+P95 = 0.75e-3
 
 
 def poses_and_truths(recorded, camera, since, until):
@@ -172,6 +172,7 @@ def test_a_bumped_camera_is_noticed_and_recalibrated_from_the_robots(ros, launch
     fit = fit_pair('camera_1', 'truth', where, off)
     print('camera_1 since, from the truth: offset %s mm at %s, rotation %.3f°, scale %.4f %%' % (
         np.round(fit.offset * 1e3, 2), np.round(fit.centre, 2), math.degrees(fit.rotation), fit.scale * 100))
+    assert np.hypot(*fit.offset) < 2e-3 and abs(math.degrees(fit.rotation)) < 0.05     # the bumped truth
     assert np.linalg.norm((new_centre - old_centre)[:2] - moved) < 2e-3
     assert abs(turned - 0.3) < 0.05
     assert len(errors) > 500 and np.percentile(errors, 95) <= P95

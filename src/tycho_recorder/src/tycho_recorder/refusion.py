@@ -65,10 +65,8 @@ def fusion_launch_xml(fusion, settings, names, tags):
 
 def fusion_topics(fusion, names, tags):
     """(the topics the fusion reads, those it publishes that re-fusion keeps)."""
-    if fusion == 'builtin':
-        inputs = camera_inputs({'odom0': ''}, names)
-        reads = [frames_topic(inputs['odom%d' % k]) for k in range(len(names))]
-        reads += [view_topic(inputs['odom%d' % k]) for k in range(len(names))]
+    if fusion == 'builtin':     # the inputs fusion_launch_xml gives it: NAME/odom
+        reads = [frames_topic('%s/odom' % name) for name in names] + [view_topic('%s/odom' % name) for name in names]
     else:
         reads = ['/%s/epuck_%d/odom' % (name, j) for name in names for j in tags]
     from tycho_common.bags import TICKS_TOPIC
@@ -152,6 +150,8 @@ def play_into_fusion(input_bag, launch_xml, reads, publishes, output_bag, rate, 
         return int(_expect(recorder, 'done', None))
     finally:
         if recorder is not None:
+            if recorder.poll() is None:
+                recorder.stdin.close()      # a recorder still waiting to be told the play is over
             try:
                 recorder.wait(5.0)
             except subprocess.TimeoutExpired:

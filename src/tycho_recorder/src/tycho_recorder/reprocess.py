@@ -615,18 +615,18 @@ def reprocess(bag_path, names, transformer_params, fusion_settings, fusion_param
             ticks = tick_times(known, 1.0 / config.frequency, min(a[0] for a in arrivals),
                                max([end] + [a[-1] for a in arrivals]), exact) if arrivals else []
             fused = _OfflineFusion(context, config, engine, fusion_params, transformed, ticks, fusion_problems)
-        calibrations = sorted((item for done in transformed for item in calibration_messages(done)),
-                              key=lambda item: item[0])
-        new = heapq.merge(iter(calibrations), fused.messages,
-                          *([pose_messages(done, Odometry) for done in transformed]
-                            + [iter(sorted(done.tracked, key=lambda item: item[0])) for done in transformed]),
-                          key=lambda item: item[0])
-        tracked_again = {'/%s/%s' % (name, topic) for name in retracked for topic in (CORNERS_TOPIC, POSITIONS_TOPIC)}
-        kept = [t for t in topics if not made_again(t) and t not in tracked_again]
-        old = ((t.to_sec(), topic, raw, header, t) for topic, raw, t, header in
-               source.read_messages(topics=kept, raw=True, return_connection_header=True))
         partial = target + '.active'
         try:
+            calibrations = sorted((item for done in transformed for item in calibration_messages(done)),
+                                  key=lambda item: item[0])
+            new = heapq.merge(iter(calibrations), fused.messages,
+                              *([pose_messages(done, Odometry) for done in transformed]
+                                + [iter(sorted(done.tracked, key=lambda item: item[0])) for done in transformed]),
+                              key=lambda item: item[0])
+            tracked_again = {'/%s/%s' % (name, topic) for name in retracked for topic in (CORNERS_TOPIC, POSITIONS_TOPIC)}
+            kept = [t for t in topics if not made_again(t) and t not in tracked_again]
+            old = ((t.to_sec(), topic, raw, header, t) for topic, raw, t, header in
+                   source.read_messages(topics=kept, raw=True, return_connection_header=True))
             with rosbag.Bag(partial, 'w') as out:
                 for item in heapq.merge(old, new, key=lambda item: item[0]):
                     stamp = item[4] if len(item) > 4 else genpy.Time.from_sec(max(item[0], 0.0))

@@ -338,12 +338,18 @@ def _time(secs, nsecs=None):
     return genpy.Time.from_sec(max(secs, 0.0)) if nsecs is None else genpy.Time(int(secs), int(nsecs))
 
 
+def frame_rows(done, order=None):
+    """Yields (k, the slice of frame k's poses in done.ids and done.poses) of a Transformed's frames,
+    in `order` (indices of the frames; default: arrival order)."""
+    ends = np.cumsum(done.counts)
+    for k in range(len(done.counts)) if order is None else order:
+        yield k, slice(ends[k] - done.counts[k], ends[k])
+
+
 def frame_poses_of(done, order=None):
     """Yields (arrival, TagPoses, covariance 36) of a Transformed's frames, as its transformer sent them
     (in `order`, indices of the frames; default: arrival order)."""
-    ends = np.cumsum(done.counts)
-    for k in range(len(done.counts)) if order is None else order:
-        rows = slice(ends[k] - done.counts[k], ends[k])
+    for k, rows in frame_rows(done, order):
         geometry = done.calibrations[done.geometry[k]][2]
         poses = [(tag, x, y, yaw) for tag, (x, y, yaw) in zip(done.ids[rows].tolist(), done.poses[rows].tolist())]
         yield (float(done.arrivals[k]), tag_poses_message(_time(*done.stamps[k]), 'odom', poses, geometry.planar),
@@ -489,9 +495,7 @@ def view_messages(done):
 
 def pose_messages(done, odometry):
     """(time, topic, raw message, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival order."""
-    ends = np.cumsum(done.counts)
-    for k, count in enumerate(done.counts.tolist()):
-        rows = slice(ends[k] - count, ends[k])
+    for k, rows in frame_rows(done):
         ids = done.ids[rows].tolist()
         covariance = done.calibrations[done.geometry[k]][2].covariance
         for j, data in zip(ids, camera_odometry_bytes(done.stamps[k], 'odom', ids, done.poses[rows], covariance)):

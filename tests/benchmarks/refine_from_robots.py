@@ -13,6 +13,7 @@ the robots spread over the view do not carry that bias into a fit.
         [--keep-height]
 """
 import argparse
+import math
 import os
 import shutil
 import sys
@@ -32,15 +33,19 @@ FACTOR = 0.5
 
 def errors(recorded, since, until):
     """({camera: position errors m}, fused position errors m) of the poses stamped in [since, until)."""
-    from tycho_sim.evaluation import STALE_SIGMA, TruthTrack, camera_errors, fused_errors, truth_by_stamp
+    from tycho_sim.evaluation import STALE_SIGMA, TruthTrack, fused_errors, truth_by_stamp
     truth = {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
     table = truth_by_stamp(truth)
-    def within(messages):
-        return [m for m in messages if since <= m.header.stamp.to_sec() < until]
-    per_camera = {name: camera_errors({j: within(recorded['/%s/epuck_%d/odom' % (name, j)]) for j in range(ROBOTS)},
-                                      table)[0] for name in CAMERAS}
+    per_camera = {}
+    for name in CAMERAS:
+        off = [math.hypot(p.x - known[p.id][0], p.y - known[p.id][1])
+               for frame in recorded['/%s/tag_poses' % name] if since <= frame.header.stamp.to_sec() < until
+               for known in [table.get(frame.header.stamp)] if known is not None
+               for p in frame.tags if p.id in known]
+        per_camera[name] = np.array(off)
     fused = [e for j in range(ROBOTS) for _, e, _ in fused_errors(
-        [m for m in within(recorded['/epuck_%d/odometry/filtered' % j]) if m.pose.covariance[0] <= STALE_SIGMA ** 2],
+        [m for m in recorded['/epuck_%d/odometry/filtered' % j]
+         if since <= m.header.stamp.to_sec() < until and m.pose.covariance[0] <= STALE_SIGMA ** 2],
         TruthTrack(truth[j]))]
     return per_camera, np.array(fused)
 
@@ -59,13 +64,14 @@ def main():
     parser.add_argument('--keep-height', action='store_true', help='hold the camera\'s height (as after a bump)')
     args = parser.parse_args()
     from nav_msgs.msg import Odometry
+    from tycho_msgs.msg import TagPoses
     with calibrated_sim_session('refine_from_robots') as (rospy, launches, home, calibration):
         from tycho_common.probe import SimClock, TopicRecorder
         work = os.path.join(home, 'refined')
         shutil.copytree(calibration, work)
         topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
         topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
-        topics.update({'/%s/epuck_%d/odom' % (name, j): Odometry for name in CAMERAS for j in range(ROBOTS)})
+        topics.update({'/%s/tag_poses' % name: TagPoses for name in CAMERAS})
         recorder = TopicRecorder(rospy, topics)
         clock = SimClock(rospy)
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
@@ -79,7 +85,7 @@ def main():
         while recalibration.poll() is None and time.time() < deadline:
             time.sleep(1.0)
         with open(recalibration.log_path) as stream:
-            said = [line for line in stream if 'recalibrator: wrote' in line or 'NOT written' in line]
+            said = [line for line in stream if 'recalibrator:' in line]
         refitted = clock.now() + 2.0          # the transformer reloads the file within a second
         clock.wait_until(refitted + WINDOW, timeout=(2.0 + WINDOW) / FACTOR * 4 + 60)
         clock.stop()

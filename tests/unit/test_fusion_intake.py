@@ -8,7 +8,7 @@ from geometry_msgs.msg import Point32, PolygonStamped
 
 from tycho_common.checks import StampCheck
 from tycho_common.odometry import tag_poses_message
-from tycho_fusion.intake import CameraViews, InconsistentCameras, frame_measurements, joined
+from tycho_fusion.intake import CameraViews, InconsistentCameras, WaitingFrames, frame_measurements, joined
 
 COVARIANCE = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
 STAMPS = StampCheck(max_future=0.1, max_age=5.0)
@@ -97,3 +97,42 @@ def test_cameras_the_consistency_monitor_has_in_error_are_left_out_until_they_ag
     assert cameras.update(array(('/consistency: consistency', 'camera_1', 1, 'up to 3.0 mm off'))) == [
         ('camera_1', False, 'up to 3.0 mm off')]
     assert not cameras.left_out('camera_1')
+
+
+def test_frames_of_synchronised_cameras_are_fused_when_the_last_of_their_stamp_is_in():
+    period = 1 / 15.0
+    waiting = WaitingFrames(3)
+    released = []
+    for k in range(4):
+        stamp = 10.0 + k * period
+        for camera in range(3):
+            now = stamp + 0.03 + 0.01 * camera        # camera 2 is the slowest
+            released.append((k, camera, waiting.arrived(camera, stamp, (camera, k), now)))
+    # The first round waits for the tick (no camera's period is known yet), every later one for its
+    # slowest camera only.
+    assert [r for _, _, r in released[:5]] == [[]] * 5
+    assert released[5][2] == [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)]
+    assert [r for _, _, r in released[6:]] == [[], [], [(0, 2), (1, 2), (2, 2)], [], [], [(0, 3), (1, 3), (2, 3)]]
+    assert waiting.take_all() == []
+
+
+def test_free_running_cameras_are_fused_as_their_frames_come_and_a_quiet_camera_holds_nothing_back():
+    period = 1 / 15.0
+    waiting = WaitingFrames(2, live_for=0.5)
+    for k in range(3):
+        waiting.arrived(0, 10.0 + k * period, (0, k), 10.02 + k * period)
+        waiting.arrived(1, 10.0 + (k + 0.5) * period, (1, k), 10.02 + (k + 0.5) * period)
+    waiting.take_all()
+    # Camera 1's next frame is due half a period after camera 0's: camera 0's is complete at once.
+    assert waiting.arrived(0, 10.0 + 3 * period, (0, 3), 10.02 + 3 * period) == [(0, 3)]
+    assert waiting.arrived(1, 10.0 + 3.5 * period, (1, 3), 10.02 + 3.5 * period) == [(1, 3)]
+    # Camera 1 stops: camera 0 waits for it (its next frame would be earlier than camera 0's at 5 and 6)...
+    assert waiting.arrived(0, 10.0 + 4 * period, (0, 4), 10.02 + 4 * period) == [(0, 4)]
+    assert waiting.arrived(0, 10.0 + 5 * period, (0, 5), 10.02 + 5 * period) == []
+    # ... until the tick takes it, and after live_for camera 0 is on its own again.
+    assert waiting.take_all() == [(0, 5)]
+    late = 10.0 + 3.5 * period + 0.6
+    assert waiting.arrived(0, late, (0, 'late'), late + 0.02) == [(0, 'late')]
+    waiting.reset()
+    assert waiting.arrived(0, late + period, (0, 'again'), late + period + 0.02) == []
+    assert waiting.take_all() == [(0, 'again')]

@@ -87,6 +87,61 @@ def joined(measurements):
                           for parts in zip(*measurements)])
 
 
+class WaitingFrames(object):
+    """The camera frames received and not yet fused, and which of them may be fused on arrival,
+    before the next tick: those that no live camera can still deliver an earlier or simultaneous
+    frame of. Each camera's frames come in stamp order, so after a frame stamped s its next one is
+    stamped about s + its period; a frame stamped t is complete once every camera that delivered a
+    frame in the last `live_for` seconds has its next frame due later than t (by a quarter period at
+    least: frames of one trigger, or nearly, are fused together). Synchronised cameras then fuse a
+    stamp as soon as its last frame is in; the tick takes whatever still waits (a lost frame, a
+    camera gone quiet)."""
+
+    STEPS = 8          # stamp steps each camera's period is the median of
+    SAME_TIME = 0.25   # of a period: a later frame this close counts as simultaneous
+
+    def __init__(self, sensor_count, live_for=0.5, capacity=200):
+        self.live_for, self.capacity, self.sensor_count = live_for, capacity, sensor_count
+        self.reset()
+
+    def reset(self):
+        self.waiting = collections.deque(maxlen=self.capacity)    # (stamp s, frame)
+        self.latest = np.full(self.sensor_count, -np.inf)          # newest stamp of each camera
+        self.arrival = np.full(self.sensor_count, -np.inf)         # when it came (the node's clock)
+        self.steps = [collections.deque(maxlen=self.STEPS) for _ in range(self.sensor_count)]
+
+    def arrived(self, sensor, stamp, frame, now):
+        """[frames complete now, oldest first] after `frame`, stamped `stamp` (s), came from `sensor` at `now`."""
+        self.waiting.append((stamp, frame))
+        if stamp > self.latest[sensor]:
+            if np.isfinite(self.latest[sensor]):
+                self.steps[sensor].append(stamp - self.latest[sensor])
+            self.latest[sensor] = stamp
+        self.arrival[sensor] = now
+        horizon = self.horizon(now)
+        if all(t >= horizon for t, _ in self.waiting):
+            return []
+        complete = [f for t, f in self.waiting if t < horizon]
+        later = [(t, f) for t, f in self.waiting if t >= horizon]
+        self.waiting.clear()
+        self.waiting.extend(later)
+        return complete
+
+    def take_all(self):
+        """Every waiting frame, oldest arrival first (the tick's)."""
+        frames = [f for _, f in self.waiting]
+        self.waiting.clear()
+        return frames
+
+    def horizon(self, now):
+        """Frames stamped before this time (s) are complete; -inf while a live camera's period is unknown."""
+        live = np.flatnonzero(now - self.arrival <= self.live_for)
+        periods = np.array([np.median(self.steps[k]) if self.steps[k] else np.nan for k in live])
+        if not len(live) or np.isnan(periods).any():
+            return -np.inf
+        return float(np.min(self.latest[live] + (1.0 - self.SAME_TIME) * periods))
+
+
 def fuse_tick(engine, frames, now, stamp_check, views, names):
     """(the tick's Estimates, [Problem]) of one tick of the fusion at `now`: the frames [(sensor,
     TagPoses)] received since the last tick are checked (frame_measurements; `names`: each sensor's

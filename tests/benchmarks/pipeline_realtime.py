@@ -26,6 +26,10 @@ sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 from ros_helpers import calibrated_sim_session, cpu_seconds, memory_mb, node_pid  # noqa: E402
 
 CAMERAS = ('camera_0', 'camera_1', 'camera_2')
+#: Where each frame is on its way, as received here: (stage, topic in the camera's namespace, type).
+STAGES = (('simulator sent', 'camera/camera_info', 'sensor_msgs/CameraInfo'),
+          ('tracker done', 'tracker/marker_corners', 'tycho_msgs/MarkerCorners'),
+          ('transformer done', 'tag_poses', 'tycho_msgs/TagPoses'))
 
 
 def percentile(values, q):
@@ -44,6 +48,7 @@ def main():
     args = parser.parse_args()
     with calibrated_sim_session('pipeline_benchmark') as (rospy, launches, home, calibration):
         import rosnode
+        from roslib.message import get_message_class
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import CameraInfo
         from tycho_msgs.msg import MarkerCorners
@@ -65,6 +70,15 @@ def main():
         recorder = TopicRecorder(rospy, topics)
         latency = [rospy.Subscriber('/epuck_%d/odometry/filtered' % j, Odometry, fused, queue_size=100)
                    for j in range(args.robots)]
+        stages = {}     # (stage, camera) → [image stamp → received s]
+
+        def reached(msg, key):
+            stages.setdefault(key, []).append(time.time() - msg.header.stamp.to_sec())
+
+        for camera in CAMERAS:
+            for stage, topic, kind in STAGES:
+                latency.append(rospy.Subscriber('/%s/%s' % (camera, topic), get_message_class(kind), reached,
+                                                callback_args=(stage, camera), queue_size=100))
         recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(args.robots)), 120,
                             'fused output for every robot')
         time.sleep(10.0)                                   # warm-up
@@ -72,6 +86,7 @@ def main():
         pids = {n: node_pid(rospy, n) for n in nodes}
         recorder.clear()
         del arrivals[:]
+        stages.clear()
         cpu = {n: cpu_seconds(p) for n, p in pids.items()}
         rss_start = {n: memory_mb(p) for n, p in pids.items()}
         start = time.time()
@@ -81,6 +96,7 @@ def main():
         rss_end = {n: memory_mb(p) for n, p in pids.items()}
         recorded = recorder.stop()
         waits = list(arrivals)
+        stage_waits = {key: list(values) for key, values in stages.items()}
         for subscriber in latency:
             subscriber.unregister()
 
@@ -93,6 +109,11 @@ def main():
                                                             100.0 * len(done & sent) / max(len(sent), 1)))
     print('image stamp → fused pose received: p50 %.0f ms, p95 %.0f ms (%d outputs)'
           % (1e3 * percentile(waits, 50), 1e3 * percentile(waits, 95), len(waits)))
+    for stage, _, _ in STAGES:
+        print('image stamp → %s: %s' % (stage, ', '.join(
+            '%s p50 %.0f / p95 %.0f ms' % (camera, 1e3 * percentile(stage_waits.get((stage, camera), []), 50),
+                                           1e3 * percentile(stage_waits.get((stage, camera), []), 95))
+            for camera in CAMERAS)))
     positions, yaws = [], []
     for j in range(args.robots):
         track = TruthTrack(recorded['/sim/epuck_%d/ground_truth' % j])

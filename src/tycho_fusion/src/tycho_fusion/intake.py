@@ -3,6 +3,7 @@ image, every tag it saw) and view outline (geometry_msgs/PolygonStamped), checke
 engine. The engine itself refuses unserved tags, poses that are not finite, covariances that are not
 positive semi-definite, wrong frames and stamps older than a topic's previous one."""
 import collections
+import statistics
 
 import numpy as np
 
@@ -109,6 +110,7 @@ class WaitingFrames(object):
         self.latest = np.full(self.sensor_count, -np.inf)          # newest stamp of each camera
         self.arrival = np.full(self.sensor_count, -np.inf)         # when it came (the node's clock)
         self.steps = [collections.deque(maxlen=self.STEPS) for _ in range(self.sensor_count)]
+        self.period = np.full(self.sensor_count, np.nan)            # the median of its steps
 
     def arrived(self, sensor, stamp, frame, now):
         """[frames complete now, oldest first] after `frame`, stamped `stamp` (s), came from `sensor` at `now`."""
@@ -116,6 +118,7 @@ class WaitingFrames(object):
         if stamp > self.latest[sensor]:
             if np.isfinite(self.latest[sensor]):
                 self.steps[sensor].append(stamp - self.latest[sensor])
+                self.period[sensor] = statistics.median(self.steps[sensor])
             self.latest[sensor] = stamp
         self.arrival[sensor] = now
         horizon = self.horizon(now)
@@ -135,11 +138,10 @@ class WaitingFrames(object):
 
     def horizon(self, now):
         """Frames stamped before this time (s) are complete; -inf while a live camera's period is unknown."""
-        live = np.flatnonzero(now - self.arrival <= self.live_for)
-        periods = np.array([np.median(self.steps[k]) if self.steps[k] else np.nan for k in live])
-        if not len(live) or np.isnan(periods).any():
+        live = now - self.arrival <= self.live_for
+        if not live.any() or np.isnan(self.period[live]).any():
             return -np.inf
-        return float(np.min(self.latest[live] + (1.0 - self.SAME_TIME) * periods))
+        return float(np.min(self.latest[live] + (1.0 - self.SAME_TIME) * self.period[live]))
 
 
 def fuse_tick(engine, frames, now, stamp_check, views, names):

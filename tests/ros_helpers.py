@@ -197,10 +197,11 @@ class VirtualDisplay(object):
         return False
 
 
-def calibrated_sim_session(node_name):
+def calibrated_sim_session(node_name, **calibration_args):
     """Context manager for the benchmarks: a private roscore with this process as node `node_name` and
-    the simulated cameras calibrated; gives (rospy, launches, home directory, calibration directory) and
-    stops every launch and the roscore at the end."""
+    the simulated cameras calibrated (transformer_calibration.launch with `calibration_args`, e.g.
+    arena); gives (rospy, launches, home directory, calibration directory) and stops every launch and
+    the roscore at the end."""
     import contextlib
     import os
     import tempfile
@@ -217,7 +218,7 @@ def calibrated_sim_session(node_name):
             calibration = os.path.join(home, 'calibration')
             try:
                 launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                               calibration_dir=calibration).wait(600)
+                               calibration_dir=calibration, **calibration_args).wait(600)
                 launches.stop_all()
                 yield rospy, launches, home, calibration
             finally:

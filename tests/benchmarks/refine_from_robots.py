@@ -10,7 +10,7 @@ high camera's height a millimetre or two off (a scale error over its whole view)
 the robots spread over the view do not carry that bias into a fit.
 
     tools/ws-env python3 tests/benchmarks/refine_from_robots.py [--camera camera_2] [--collect 60]
-        [--keep-height]
+        [--keep-height] [--arena ARENA_YAML] [--factor 0.5]
 """
 import argparse
 import math
@@ -26,18 +26,16 @@ sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 from ros_helpers import calibrated_sim_session  # noqa: E402
 
 ROBOTS = 20
-CAMERAS = ['camera_%d' % i for i in range(3)]
 WINDOW = 20.0       # simulated s measured before and after
-FACTOR = 0.5
 
 
-def errors(recorded, since, until):
+def errors(recorded, cameras, since, until):
     """({camera: position errors m}, fused position errors m) of the poses stamped in [since, until)."""
     from tycho_sim.evaluation import STALE_SIGMA, TruthTrack, fused_errors, truth_by_stamp
     truth = {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
     table = truth_by_stamp(truth)
     per_camera = {}
-    for name in CAMERAS:
+    for name in cameras:
         off = [math.hypot(p.x - known[p.id][0], p.y - known[p.id][1])
                for frame in recorded['/%s/tag_poses' % name] if since <= frame.header.stamp.to_sec() < until
                for known in [table.get(frame.header.stamp)] if known is not None
@@ -62,38 +60,44 @@ def main():
     parser.add_argument('--camera', default='camera_2')
     parser.add_argument('--collect', type=float, default=60.0, help='simulated s of robots the recalibration collects')
     parser.add_argument('--keep-height', action='store_true', help='hold the camera\'s height (as after a bump)')
+    parser.add_argument('--arena', default='', help='the arena description (default: the shipped one)')
+    parser.add_argument('--factor', type=float, default=0.5, help='real_time_factor of the simulated run')
     args = parser.parse_args()
+    from tycho_common.arena import camera_names, load_arena
+    cameras = camera_names(load_arena(args.arena or None))
+    arena = {'arena': os.path.abspath(args.arena)} if args.arena else {}
+    factor = args.factor
     from nav_msgs.msg import Odometry
     from tycho_msgs.msg import TagPoses
-    with calibrated_sim_session('refine_from_robots') as (rospy, launches, home, calibration):
+    with calibrated_sim_session('refine_from_robots', real_time_factor=factor, **arena) as (rospy, launches, home, calibration):
         from tycho_common.probe import SimClock, TopicRecorder
         work = os.path.join(home, 'refined')
         shutil.copytree(calibration, work)
         topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
         topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
-        topics.update({'/%s/tag_poses' % name: TagPoses for name in CAMERAS})
+        topics.update({'/%s/tag_poses' % name: TagPoses for name in cameras})
         recorder = TopicRecorder(rospy, topics)
         clock = SimClock(rospy)
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
-                       last_tag=ROBOTS - 1, calibration_dir=work, use_sim_time='true', real_time_factor=FACTOR)
-        clock.wait_until(5.0 + WINDOW, timeout=(5.0 + WINDOW) / FACTOR * 4 + 120)
+                       last_tag=ROBOTS - 1, calibration_dir=work, use_sim_time='true', real_time_factor=factor, **arena)
+        clock.wait_until(5.0 + WINDOW, timeout=(5.0 + WINDOW) / factor * 4 + 120)
         before_until = clock.now()
         recalibration = launches.start('tycho_launchers', 'recalibration.launch', camera=args.camera,
                                        calibration_dir=work, duration=args.collect,
-                                       keep_height='true' if args.keep_height else 'false')
-        deadline = time.time() + args.collect / FACTOR * 4 + 120
+                                       keep_height='true' if args.keep_height else 'false', **arena)
+        deadline = time.time() + args.collect / factor * 4 + 120
         while recalibration.poll() is None and time.time() < deadline:
             time.sleep(1.0)
         with open(recalibration.log_path) as stream:
             said = [line for line in stream if 'recalibrator:' in line]
         refitted = clock.now() + 2.0          # the transformer reloads the file within a second
-        clock.wait_until(refitted + WINDOW, timeout=(2.0 + WINDOW) / FACTOR * 4 + 60)
+        clock.wait_until(refitted + WINDOW, timeout=(2.0 + WINDOW) / factor * 4 + 60)
         clock.stop()
         recorded = recorder.stop()
     print(''.join(said).strip())
-    report('board calibration (%.0f–%.0f s)' % (5.0, before_until), *errors(recorded, 5.0, before_until))
+    report('board calibration (%.0f–%.0f s)' % (5.0, before_until), *errors(recorded, cameras, 5.0, before_until))
     report('%s refined from the robots, height %s (%.0f s on)' % (args.camera, 'kept' if args.keep_height else 'fitted',
-                                                                  refitted), *errors(recorded, refitted, 1e9))
+                                                                  refitted), *errors(recorded, cameras, refitted, 1e9))
 
 
 if __name__ == '__main__':

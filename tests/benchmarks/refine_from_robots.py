@@ -13,7 +13,6 @@ the robots spread over the view do not carry that bias into a fit.
         [--keep-height] [--arena ARENA_YAML] [--factor 0.5]
 """
 import argparse
-import math
 import os
 import shutil
 import sys
@@ -31,16 +30,11 @@ WINDOW = 20.0       # simulated s measured before and after
 
 def errors(recorded, cameras, since, until):
     """({camera: position errors m}, fused position errors m) of the poses stamped in [since, until)."""
-    from tycho_sim.evaluation import STALE_SIGMA, TruthTrack, fused_errors, truth_by_stamp
+    from tycho_sim.evaluation import STALE_SIGMA, TruthTrack, fused_errors, tag_pose_offsets, truth_by_stamp
     truth = {j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)}
     table = truth_by_stamp(truth)
-    per_camera = {}
-    for name in cameras:
-        off = [math.hypot(p.x - known[p.id][0], p.y - known[p.id][1])
-               for frame in recorded['/%s/tag_poses' % name] if since <= frame.header.stamp.to_sec() < until
-               for known in [table.get(frame.header.stamp)] if known is not None
-               for p in frame.tags if p.id in known]
-        per_camera[name] = np.array(off)
+    per_camera = {name: np.hypot(*tag_pose_offsets(recorded['/%s/tag_poses' % name], table, since, until)[1].T)
+                  for name in cameras}
     fused = [e for j in range(ROBOTS) for _, e, _ in fused_errors(
         [m for m in recorded['/epuck_%d/odometry/filtered' % j]
          if since <= m.header.stamp.to_sec() < until and m.pose.covariance[0] <= STALE_SIGMA ** 2],

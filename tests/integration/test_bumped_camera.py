@@ -20,7 +20,7 @@ from tycho_common.camera_model import rotation_of
 from tycho_common.odometry import tag_poses_message
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_monitor.consistency import fit_pair
-from tycho_sim.evaluation import truth_by_stamp
+from tycho_sim.evaluation import tag_pose_offsets, truth_by_stamp
 
 pytestmark = pytest.mark.integration
 ROBOTS = 20
@@ -37,16 +37,7 @@ P95 = 0.75e-3
 def poses_and_truths(recorded, camera, since, until):
     """(truths (n, 2), poses less truths (n, 2)) of `camera`'s poses stamped in [since, until)."""
     truths = truth_by_stamp({j: recorded['/sim/epuck_%d/ground_truth' % j] for j in range(ROBOTS)})
-    where, off = [], []
-    for frame in recorded['/%s/tag_poses' % camera]:
-        truth = truths.get(frame.header.stamp)
-        if truth is None or not since <= frame.header.stamp.to_sec() < until:
-            continue
-        for p in frame.tags:
-            if p.id in truth:
-                where.append(truth[p.id][:2])
-                off.append((p.x - truth[p.id][0], p.y - truth[p.id][1]))
-    return np.array(where), np.array(off)
+    return tag_pose_offsets(recorded['/%s/tag_poses' % camera], truths, since, until)
 
 
 def error_at(fit, centre):

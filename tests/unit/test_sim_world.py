@@ -130,3 +130,17 @@ def test_the_board_tour_stands_at_the_origin_then_lies_still_over_every_view():
         spread = np.ptp(np.array(centres), axis=0)
         assert spread[0] > 0.5 * camera.width and spread[1] > 0.4 * camera.height
     assert tour.pose(tour.period + 1.0) == tour.pose(1.0)          # and again
+
+
+def test_tag_pose_offsets_pair_each_camera_pose_with_the_truth_at_its_stamp():
+    from tycho_common.odometry import tag_poses_message
+    from tycho_sim.evaluation import tag_pose_offsets
+    truths = {rospy.Time(2): {3: (1.0, 2.0, 0.0), 4: (0.5, 0.5, 0.0)}, rospy.Time(3): {3: (1.1, 2.0, 0.0)}}
+    frames = [tag_poses_message(rospy.Time(2), 'odom', [(3, 1.001, 1.998, 0.0), (9, 0.0, 0.0, 0.0)], [0.0] * 9),
+              tag_poses_message(rospy.Time(3), 'odom', [(3, 1.1, 2.003, 0.0)], [0.0] * 9),
+              tag_poses_message(rospy.Time(5), 'odom', [(3, 7.0, 7.0, 0.0)], [0.0] * 9)]   # no truth then
+    where, off = tag_pose_offsets(frames, truths)
+    assert np.allclose(where, [[1.0, 2.0], [1.1, 2.0]]) and np.allclose(off, [[0.001, -0.002], [0.0, 0.003]])
+    where, off = tag_pose_offsets(frames, truths, since=2.5, until=4.0)
+    assert np.allclose(off, [[0.0, 0.003]])
+    assert tag_pose_offsets([], truths)[1].shape == (0, 2)

@@ -122,12 +122,11 @@ class WaitingFrames(object):
             self.latest[sensor] = stamp
         self.arrival[sensor] = now
         horizon = self.horizon(now)
-        if all(t >= horizon for t, _ in self.waiting):
-            return []
         complete = [f for t, f in self.waiting if t < horizon]
-        later = [(t, f) for t, f in self.waiting if t >= horizon]
-        self.waiting.clear()
-        self.waiting.extend(later)
+        if complete:
+            later = [(t, f) for t, f in self.waiting if t >= horizon]
+            self.waiting.clear()
+            self.waiting.extend(later)
         return complete
 
     def take_all(self):

@@ -82,6 +82,21 @@ def camera_errors(odom_messages, truths):
     return np.array(positions), np.array(yaws), unmatched
 
 
+def tag_pose_offsets(frames, truths, since=-math.inf, until=math.inf):
+    """(truths (n, 2), poses less truths (n, 2)) in metres of the tags in TagPoses `frames` stamped in
+    [since, until) whose stamp and tag are in `truths` (truth_by_stamp)."""
+    where, off = [], []
+    for frame in frames:
+        truth = truths.get(frame.header.stamp)
+        if truth is None or not since <= frame.header.stamp.to_sec() < until:
+            continue
+        for p in frame.tags:
+            if p.id in truth:
+                where.append(truth[p.id][:2])
+                off.append((p.x - truth[p.id][0], p.y - truth[p.id][1]))
+    return np.array(where, float).reshape(-1, 2), np.array(off, float).reshape(-1, 2)
+
+
 def bag_odometry(path):
     """({camera: {tag: [Odometry]}}, {tag: [fused Odometry]}) of a summary bag: every camera's poses
     (/<camera>/epuck_<j>/odom) and the fused ones (/epuck_<j>/odometry/filtered)."""

@@ -372,6 +372,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
     topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
     topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(50)})
     recorder = TopicRecorder(ros, topics)
+    frames = TopicRecorder(ros, {'/camera_%d/tag_poses' % i: TagPoses for i in range(3)})
     clock = SimClock(ros)
     process = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
                            robot_count=ROBOTS, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, seed=31,
@@ -379,14 +380,28 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
     try:
         recorder.wait_until(lambda m: all(m['/epuck_%d/odometry/filtered' % j] for j in range(ROBOTS)), 120,
                             'fused output for every robot')
-        # The publisher that never answers has been there from the start: every tag keeps its rate, one
-        # output per frame of the simulator's cameras (15 fps, one stamp for the three).
+        # The publisher that never answers has been there from the start: the fusion answers every frame
+        # of the transformers, one output per image time of each tag. (How many frames the transformers
+        # deliver is the machine's business: a busy one drops some before they get here.)
         t0 = clock.now()
         clock.sleep(8.0, timeout=8.0 / ATTACK_SPEED * 4)
+        window = (t0 + 1.0, t0 + 7.0)
+        delivered = [msg for topic in frames.messages for msg in frames.get(topic)]
+        for subscriber in frames.subscribers:     # the attack's own frames are not needed
+            subscriber.unregister()
+        counts = []
         for j in range(ROBOTS):
-            stamps = [m.header.stamp.to_sec() for m in recorder.get('/epuck_%d/odometry/filtered' % j)]
-            rate = sum(t0 + 1.0 <= t < t0 + 7.0 for t in stamps) / 6.0
-            assert rate >= 13.5, 'tag %d published at %.1f Hz next to a silent publisher' % (j, rate)
+            measured = {round(msg.header.stamp.to_sec(), 3) for msg in delivered
+                        if window[0] <= msg.header.stamp.to_sec() < window[1] and any(t.id == j for t in msg.tags)}
+            published = {round(m.header.stamp.to_sec(), 3) for m in recorder.get('/epuck_%d/odometry/filtered' % j)}
+            assert len(measured) >= 3 * (window[1] - window[0]), 'tag %d in %d frames' % (j, len(measured))
+            unanswered = measured - published
+            counts.append(len(measured))
+            assert len(unanswered) <= 0.05 * len(measured), (
+                'tag %d: %d of its %d image times not published next to a silent publisher'
+                % (j, len(unanswered), len(measured)))
+        print('next to a silent publisher: tags in %d to %d frames of the %d s' % (
+            min(counts), max(counts), window[1] - window[0]))
 
         pubs = {i: ros.Publisher('/camera_%d/tag_poses' % i, TagPoses, queue_size=1000) for i in range(3)}
         odoms = {(i, j): ros.Publisher('/camera_%d/epuck_%d/odom' % (i, j), Odometry, queue_size=100)

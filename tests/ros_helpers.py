@@ -197,16 +197,19 @@ class VirtualDisplay(object):
         return False
 
 
-def calibrated_sim_session(node_name, **calibration_args):
+def calibrated_sim_session(node_name, calibration='board', **calibration_args):
     """Context manager for the benchmarks: a private roscore with this process as node `node_name` and
-    the simulated cameras calibrated (transformer_calibration.launch with `calibration_args`, e.g.
-    arena); gives (rospy, launches, home directory, calibration directory) and stops every launch and
-    the roscore at the end."""
+    the simulated cameras calibrated — calibration 'board': by transformer_calibration.launch with
+    `calibration_args` (e.g. arena); 'truth': the simulator's true camera poses (no calibration error,
+    tycho_sim.arena.write_true_calibrations, with `calibration_args` arena_path, arena_origin) —; gives
+    (rospy, launches, home directory, calibration directory) and stops every launch and the roscore at
+    the end."""
     import contextlib
     import os
     import tempfile
 
     from tycho_common.processes import Launches, start_roscore, stop_group
+    from tycho_sim.arena import write_true_calibrations
 
     @contextlib.contextmanager
     def session():
@@ -215,12 +218,15 @@ def calibrated_sim_session(node_name, **calibration_args):
             import rospy
             rospy.init_node(node_name, anonymous=True, disable_signals=True)
             launches = Launches(env, home)
-            calibration = os.path.join(home, 'calibration')
+            directory = os.path.join(home, 'calibration')
             try:
-                launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                               calibration_dir=calibration, **calibration_args).wait(600)
-                launches.stop_all()
-                yield rospy, launches, home, calibration
+                if calibration == 'truth':
+                    write_true_calibrations(directory, **calibration_args)
+                else:
+                    launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
+                                   calibration_dir=directory, **calibration_args).wait(600)
+                    launches.stop_all()
+                yield rospy, launches, home, directory
             finally:
                 launches.stop_all()
                 stop_group(core)

@@ -2,10 +2,12 @@
 """Accuracy of the fusion on recorded camera poses, with ROS in the loop, so that a change of the
 fusion is judged on the same measurements every time.
 
-1. Recording (once per seed, robots and length; kept in --cache): the simulated arena with its
-   trackers and transformers (multi_camera.launch camera:=sim fusion:=none) on simulated time at a
-   quarter of real time, so that every frame is processed; rosbag record of every camera's tag_poses,
-   view and per-tag odom, and of the ground truth.
+1. Recording (once per seed, robots, length and calibration; kept in --cache): the simulated arena
+   with its trackers and transformers (multi_camera.launch camera:=sim fusion:=none) on simulated time
+   at a quarter of real time, so that every frame is processed; rosbag record of every camera's
+   tag_poses, view and per-tag odom, and of the ground truth. The cameras are calibrated with the
+   board (--calibration board, as a lab does) or given the simulator's true poses (truth: the fusion
+   judged on measurements without calibration errors).
 2. Replay: the fusion alone (builtin: tycho_fusion with --config; robot_localization: the launch
    tree's filters (tycho_launchers.pipelines) with --config, where it is installed), `rosbag play --clock` at real time,
    every fused pose recorded and scored against the ground truth at its stamp: position RMSE, p95,
@@ -13,7 +15,7 @@ fusion is judged on the same measurements every time.
    or stopping/starting (tycho_sim.evaluation.motion_phases).
 
     tools/ws-env python3 tests/benchmarks/fusion_replay.py [--fusion builtin|robot_localization]
-        [--config YAML] [--seed 0] [--robots 20] [--seconds 60] [--cache DIR]
+        [--config YAML] [--calibration board|truth] [--seed 0] [--robots 20] [--seconds 60] [--cache DIR]
 """
 import argparse
 import hashlib
@@ -35,11 +37,16 @@ CONFIG_DIR = os.path.join(WORKSPACE, 'src', 'tycho_launchers', 'config')
 FAR = 3e-3             # m: the share of outputs farther than this is reported
 
 
-def record(path, robots, seconds, seed):
+def cameras():
+    from tycho_common.arena import camera_names, load_arena
+    return camera_names(load_arena())
+
+
+def record(path, robots, seconds, seed, calibration_kind):
     """Runs the simulated pipeline without fusion and records what a fusion reads, and the truth."""
-    with calibrated_sim_session('fusion_replay_recorder') as (rospy, launches, home, calibration):
-        topics = ['/camera_%d/tag_poses' % i for i in range(3)] + ['/camera_%d/view' % i for i in range(3)]
-        topics += ['/camera_%d/epuck_%d/odom' % (i, j) for i in range(3) for j in range(robots)]
+    with calibrated_sim_session('fusion_replay_recorder', calibration_kind) as (rospy, launches, home, calibration):
+        topics = ['/%s/%s' % (name, topic) for name in cameras() for topic in ('tag_poses', 'view')]
+        topics += ['/%s/epuck_%d/odom' % (name, j) for name in cameras() for j in range(robots)]
         topics += ['/sim/epuck_%d/ground_truth' % j for j in range(robots)]
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='none', robot_count=robots,
                        seed=seed, calibration_dir=calibration, use_sim_time='true', real_time_factor=0.25)
@@ -59,13 +66,12 @@ def record(path, robots, seconds, seed):
 def fusion_launch(fusion, config, robots, directory):
     """A launch file of the fusion alone, reading the recorded topics (re-processing's)."""
     import yaml
-    from tycho_common.arena import camera_names, load_arena
     from tycho_recorder.refusion import fusion_launch_xml
     with open(config) as stream:
         settings = yaml.safe_load(stream)
     path = os.path.join(directory, 'fusion.launch')
     with open(path, 'w') as stream:
-        stream.write(fusion_launch_xml(fusion, settings, camera_names(load_arena()), range(robots)))
+        stream.write(fusion_launch_xml(fusion, settings, cameras(), range(robots)))
     return path
 
 
@@ -94,8 +100,9 @@ def replay(bag, fusion, config, robots):
             recorder = TopicRecorder(rospy, topics)
             launches = Launches(env, home)
             launches.start(None, fusion_launch(fusion, config, robots, home))
-            wait_subscribed('/camera_2/tag_poses' if fusion == 'builtin' else
-                            '/camera_2/epuck_%d/odom' % (robots - 1), 120)
+            last = cameras()[-1]
+            wait_subscribed('/%s/tag_poses' % last if fusion == 'builtin' else '/%s/epuck_%d/odom' % (last, robots - 1),
+                            120)
             subprocess.run(['rosbag', 'play', '--clock', '-q', bag], env=env, check=True, stdin=subprocess.DEVNULL,
                            stdout=subprocess.DEVNULL)
             recorded = recorder.stop()
@@ -133,6 +140,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--fusion', choices=('builtin', 'robot_localization'), default='builtin')
     parser.add_argument('--config', default=None, help='the fusion\'s YAML (default: multi_camera.launch\'s for it)')
+    parser.add_argument('--calibration', choices=('board', 'truth'), default='board',
+                        help='the recorded cameras\' calibration: the board\'s, or the simulator\'s true poses')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--robots', type=int, default=20)
     parser.add_argument('--seconds', type=float, default=60.0)
@@ -142,10 +151,11 @@ def main():
     os.makedirs(args.cache, exist_ok=True)
     from tycho_sim.world import RandomWalk
     motion = hashlib.sha1(inspect.getsource(RandomWalk).encode()).hexdigest()[:8]   # a new motion, a new recording
-    bag = os.path.join(args.cache, 'seed%d-%drobots-%gs-%s.bag' % (args.seed, args.robots, args.seconds, motion))
+    suffix = '-truth' if args.calibration == 'truth' else ''
+    bag = os.path.join(args.cache, 'seed%d-%drobots-%gs-%s%s.bag' % (args.seed, args.robots, args.seconds, motion, suffix))
     if not os.path.exists(bag):
         print('recording %s (%g simulated s at a quarter of real time) …' % (bag, args.seconds))
-        record(bag, args.robots, args.seconds, args.seed)
+        record(bag, args.robots, args.seconds, args.seed, args.calibration)
         # The recording was a rospy node; the replay needs a fresh one, with its own master.
         os.execv(sys.executable, [sys.executable] + sys.argv)
     fused, truth = replay(bag, args.fusion, config, args.robots)

@@ -1,5 +1,5 @@
 """Arenas other than the shipped three cameras, from their arena descriptions alone: five cameras (one
-lost for 30 s) and one camera (a table arena, with the ArUco analysis of a recorded bag), each
+lost for 30 s; compared with the shipped three on the same robots) and one camera (a table arena, with the ArUco analysis of a recorded bag), each
 calibrated by transformer_calibration.launch, tracked by multi_camera.launch with the built-in fusion
 on simulated time."""
 import math
@@ -11,7 +11,7 @@ import pytest
 import rospkg
 
 from conftest import ORIGIN_ARG
-from ros_helpers import clear_parameters
+from ros_helpers import clear_parameters, forget_dead_nodes
 from tycho_common.arena import camera_names, load_arena
 from tycho_common.probe import SimClock, TopicRecorder
 from tycho_common.processes import Launches
@@ -19,8 +19,11 @@ from tycho_sim.evaluation import TruthTrack, fused_errors, rmse
 
 pytestmark = pytest.mark.integration
 CONFIG = os.path.join(rospkg.RosPack().get_path('tycho_launchers'), 'config')
-FIVE, ONE = os.path.join(CONFIG, 'arena_5.yaml'), os.path.join(CONFIG, 'arena_1.yaml')
-# The shipped arena's bound on the realistic chain (test_fusion.py); five cameras must do no worse.
+THREE, FIVE, ONE = (os.path.join(CONFIG, name) for name in ('arena.yaml', 'arena_5.yaml', 'arena_1.yaml'))
+# The seconds (simulated) over which five cameras are compared with three: every camera on, after the
+# start-up (tracks confirmed, the first frames' velocities settled).
+COMPARED = (3.0, 14.5)
+# The shipped arena's bound on the realistic chain (test_fusion.py), for one camera.
 THREE_CAMERA_RMSE = 0.7e-3
 
 
@@ -74,25 +77,34 @@ def five_calibrated(roscore, ros, ros_home, tmp_path_factory):
     return calibrate(roscore, ros, ros_home, tmp_path_factory, FIVE, real_time_factor=0.5)
 
 
-def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated):
-    robots = 20
+def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated, calibration_dir):
+    robots, seed = 20, 5
     # The centre camera, which sees the whole area, off from 15 s to 45 s: the side cameras alone.
-    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 49.0, 0.3, seed=5,
+    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 49.0, 0.3, seed=seed,
                              camera_outages='[[0,15,45]]')
-    everything, outage = [], []
+    five, outage = [], []
     for j in range(robots):
         errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
         assert len(errors) > 15 * 15, j
-        everything += [e[1] for e in errors if not 15.0 <= e[0] <= 46.0]
+        five += [e[1] for e in errors if COMPARED[0] <= e[0] <= COMPARED[1]]
         outage += [e for e in errors if 15.5 <= e[0] <= 45.0]
         stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
                  if 15.5 <= m.header.stamp.to_sec() <= 45.0 and m.pose.covariance[0] > 1e-4]
         assert not stale, 'tag %d held (stale) while the centre camera was out: a side camera sees it' % j
     worst = max(outage, key=lambda e: e[1])
-    print('five cameras: fused position RMSE %.2f mm with every camera, p95 %.2f mm; centre camera out for 30 s: '
-          'RMSE %.2f mm, max %.2f mm at %.1f s' % (rmse(everything) * 1e3, np.percentile(everything, 95) * 1e3,
-                                                   rmse([e[1] for e in outage]) * 1e3, worst[1] * 1e3, worst[0]))
-    assert rmse(everything) <= THREE_CAMERA_RMSE
+    # The shipped three cameras on the same robots (same seed and area), scored over the same seconds.
+    launch.stop_all()
+    clear_parameters(ros)
+    forget_dead_nodes(ros)
+    recorded, tracks = track(ros, launch, THREE, calibration_dir, robots, COMPARED[1] + 0.5, 0.3, seed=seed)
+    three = [e[1] for j in range(robots) for e in fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
+             if COMPARED[0] <= e[0] <= COMPARED[1]]
+    print('fused position RMSE over %g-%g s: five cameras %.2f mm (p95 %.2f), three cameras %.2f mm (p95 %.2f); '
+          'five with the centre camera out for 30 s: RMSE %.2f mm, max %.2f mm at %.1f s'
+          % (COMPARED[0], COMPARED[1], rmse(five) * 1e3, np.percentile(five, 95) * 1e3, rmse(three) * 1e3,
+             np.percentile(three, 95) * 1e3, rmse([e[1] for e in outage]) * 1e3, worst[1] * 1e3, worst[0]))
+    assert len(three) > 0.8 * len(five)
+    assert rmse(five) <= rmse(three)
     assert worst[1] <= 10e-3
 
 

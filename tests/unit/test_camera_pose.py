@@ -10,9 +10,10 @@ import yaml
 from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.camera_model import CameraModel, CameraModelError, quaternion_of, rotation_of
 from tycho_common.positions import PositionsFrame
-from tycho_sim.arena import load_layout, transformer_calibration_for
+from tycho_sim.arena import load_layout, transformer_calibration_for, write_true_calibrations
 from tycho_sim.world import TAG_HEIGHT, marker_corners_world
-from tycho_transformer.calibration import POSE_DEFAULTS, BoardCalibration, calibration_yaml, camera_of
+from tycho_transformer.calibration import (POSE_DEFAULTS, BoardCalibration, calibration_yaml, camera_of,
+                                          read_calibration_file)
 from tycho_transformer.pose_fit import fit_camera_pose
 from tycho_transformer.transform import CalibrationError, tag_poses
 
@@ -94,6 +95,17 @@ def test_an_old_file_without_a_pose_is_the_similarity_and_says_so():
     with_pose = dict(values, camera_pose=true_model(CAMERAS[0]).to_values())
     assert isinstance(camera_of(with_pose, 'new.yaml')[0], CameraModel)
     assert 'use_camera_pose is false' in camera_of(with_pose, 'new.yaml', use_pose=False)[1]
+
+
+def test_the_true_calibrations_are_read_as_the_cameras_that_wrote_them(tmp_path):
+    write_true_calibrations(str(tmp_path), arena_origin=ORIGIN)
+    points = np.column_stack([np.random.default_rng(3).uniform(-1.4, 1.4, (40, 2)), np.full(40, TAG_HEIGHT)])
+    for camera in CAMERAS:
+        values, source = read_calibration_file(str(tmp_path / ('%s_transformer.yaml' % camera.name)))
+        model, description = camera_of(values, source)
+        assert isinstance(model, CameraModel), description
+        assert np.allclose(model.project(points), camera.project(world_of_arena(points)), atol=1e-6)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted('%s_transformer.yaml' % c.name for c in CAMERAS)
 
 
 def test_the_model_is_exact_where_the_similarity_is_centimetres_off():

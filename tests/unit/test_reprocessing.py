@@ -14,7 +14,8 @@ from tycho_common.paths import package_dir
 from tycho_fusion.config import FUSION_PARAMS
 from tycho_recorder.reprocess import (ReprocessError, camera_odometry_bytes, made_again, output_path, reprocess,
                                       tick_times)
-from tycho_sim.summary_bag import calibration_values, write_summary_bag
+from tycho_sim.arena import calibration_values
+from tycho_sim.summary_bag import write_summary_bag
 from tycho_transformer.transformer import TRANSFORMER_PARAMS
 
 CAMERAS = ['camera_0', 'camera_1', 'camera_2']

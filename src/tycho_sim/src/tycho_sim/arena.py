@@ -4,16 +4,18 @@ import os
 
 import cv2
 import numpy as np
+import yaml
 
 from tycho_common.arena import ArenaError, load_arena
 from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
+from tycho_common.files import write_atomically
 from tycho_common.paths import package_dir
 from tycho_sim.bumps import STEP, camera_offset
 from tycho_sim.camera import Camera, load_camera_info, scaled_camera_info
 from tycho_sim.checkerboard import CheckerboardRenderer, CheckerboardTour
 from tycho_sim.lens import Rectifier
 from tycho_sim.render import PRESETS, CameraRenderer
-from tycho_sim.world import TAG_HEIGHT, arena_to_world, build_scene
+from tycho_sim.world import DEFAULT_BOARD_POSE, TAG_HEIGHT, arena_to_world, build_scene
 
 CONFIG_DIR = os.path.join(package_dir('tycho_sim', __file__), 'config')
 
@@ -56,6 +58,25 @@ def transformer_calibration_for(camera, arena_origin=(0.0, 0.0, 0.0)):
     offset = q.mean(axis=0) - pixels_per_metre * (turn @ p.mean(axis=0))
     return {'x_offset': float(offset[0]), 'y_offset': float(offset[1]), 'angular_offset': angle,
             'scale_factor': 1.0 / pixels_per_metre}
+
+
+def calibration_values(camera, arena_origin):
+    """The transformer calibration file's keys for `camera` calibrated perfectly on a board at
+    `arena_origin`: the similarity and the camera_pose."""
+    values = {key: float(value) for key, value in transformer_calibration_for(camera, arena_origin).items()}
+    values['camera_pose'] = camera.model_in_arena(arena_origin, TAG_HEIGHT).to_values()
+    return values
+
+
+def write_true_calibrations(directory, arena_path=None, arena_origin=DEFAULT_BOARD_POSE):
+    """Writes the calibration file of every camera of the arena description at `arena_path` (default:
+    the shipped one) as a perfect board calibration at `arena_origin` would (calibration_values),
+    each <name>_transformer.yaml in `directory`: the fusion judged without calibration errors."""
+    for camera in load_layout(arena_path)[1]:
+        text = ('# Tycho transformer calibration: the simulated camera\'s true pose (tycho_sim), the board at '
+                '%s.\n' % list(arena_origin)) + yaml.safe_dump(calibration_values(camera, arena_origin),
+                                                               default_flow_style=None, sort_keys=False)
+        write_atomically(os.path.join(directory, '%s_transformer.yaml' % camera.name), text)
 
 
 class Arena(object):

@@ -11,22 +11,14 @@ import collections
 
 import numpy as np
 
-from tycho_sim.arena import load_layout, transformer_calibration_for
+from tycho_sim.arena import calibration_values, load_layout
 from tycho_sim.render import PRESETS, CameraRenderer
-from tycho_sim.world import TAG_HEIGHT, build_scene
+from tycho_sim.world import build_scene
 
 CORNER_NOISE = 0.15     # px, standard deviation of a tracked corner (the simulated default preset)
 RATE = 15.0             # frames a second
 Truth = collections.namedtuple('Truth', 'stamps poses')
 Truth.__doc__ = """stamps (k,) s; poses {tag id: (k, 3) x, y, yaw in the arena frame}."""
-
-
-def calibration_values(camera, arena_origin):
-    """The transformer calibration file's keys for `camera` calibrated perfectly on a board at
-    `arena_origin`: the similarity and the camera_pose."""
-    values = {key: float(value) for key, value in transformer_calibration_for(camera, arena_origin).items()}
-    values['camera_pose'] = camera.model_in_arena(arena_origin, TAG_HEIGHT).to_values()
-    return values
 
 
 def _latched(msg, topic):

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the tracker: milliseconds per frame and frames per CPU-second on simulated
-1620 × 1220 grey frames (default realism; detection, corner refinement, both messages) with 20 and 50
-tags, for the original's detector settings and the pipeline's
+1620 × 1220 frames at 15 fps, each camera's read by its own tracker as image_proc leaves them (raw
+Bayer frames with lens distortion, debayered and rectified to grey; default realism; detection, corner
+refinement, both messages) with 20 and 50 tags, for the original's detector settings and the pipeline's
 (tycho_launchers/config/tracker_detector.yaml); then the latency from image stamp to the
 publication of positions_stamped, p50 / p95, with three trackers fed 3 × 15 fps by the simulated arena
 (multi_camera.launch camera:=sim, on a private roscore).
@@ -14,7 +15,6 @@ import tempfile
 import threading
 import time
 
-import cv2
 import numpy as np
 import rospkg
 import yaml
@@ -30,19 +30,21 @@ def detection_speed(frames_per_camera):
         settings = {'original': {}, 'pipeline': yaml.safe_load(stream)}
     for tags in (20, 50):
         arena = Arena(robot_ids=range(tags), seed=1, realism='default')
-        frames = []
+        frames = [[] for _ in arena.cameras]          # per camera: what its tracker reads, at 15 fps
         for _ in range(frames_per_camera):
-            arena.step(0.5)
-            frames.extend(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) for frame in arena.render())
+            arena.step(1.0 / 15)
+            for camera_frames, image in zip(frames, arena.tracked_images(arena.render())):
+                camera_frames.append(image)
         for name, overrides in settings.items():
-            tracker = MarkerTracker.from_config(overrides)
-            tracker.messages(frames[0], 0, 0)
+            trackers = [MarkerTracker.from_config(overrides) for _ in arena.cameras]
             wall, cpu = time.perf_counter(), time.process_time()
-            for frame in frames:
-                tracker.messages(frame, 0, 0)
+            for k in range(frames_per_camera):
+                for tracker, camera_frames in zip(trackers, frames):
+                    tracker.messages(camera_frames[k], k // 15, int(k % 15 / 15.0 * 1e9))
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            count = frames_per_camera * len(trackers)
             print('detect %2d tags, %-8s settings: %5.1f ms per frame, %5.1f frames per CPU-second'
-                  % (tags, name, wall / len(frames) * 1e3, len(frames) / cpu))
+                  % (tags, name, wall / count * 1e3, count / cpu))
 
 
 def latency(seconds, robot_counts):

@@ -1,7 +1,8 @@
-"""Arenas other than the shipped three cameras, from their arena descriptions alone: five cameras (one
-lost for 30 s; compared with the shipped three on the same robots) and one camera (a table arena, with the ArUco analysis of a recorded bag), each
-calibrated by transformer_calibration.launch, tracked by multi_camera.launch with the built-in fusion
-on simulated time."""
+"""Arenas other than the shipped three cameras, from their arena descriptions alone: five cameras (the
+centre one, then a side one, lost for 30 s each; compared with the shipped three on the same robots)
+and one camera (a table arena, with the ArUco analysis of a recorded bag), each calibrated by
+transformer_calibration.launch, tracked by multi_camera.launch with the built-in fusion on simulated
+time."""
 import math
 import os
 import subprocess
@@ -79,19 +80,22 @@ def five_calibrated(roscore, ros, ros_home, tmp_path_factory):
 
 def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated, calibration_dir):
     robots, seed = 20, 5
-    # The centre camera, which sees the whole area, off from 15 s to 45 s: the side cameras alone.
-    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 49.0, 0.3, seed=seed,
-                             camera_outages='[[0,15,45]]')
-    five, outage = [], []
+    # The centre camera, which sees the whole area, off for 30 s: the side cameras alone. Then a side
+    # camera off for 30 s: its quarter seen by the centre camera alone.
+    outages = [(0, 15.0, 45.0), (1, 48.0, 78.0)]
+    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 81.0, 0.3, seed=seed,
+                             camera_outages=str([list(o) for o in outages]))
+    five, worst = [], {}
     for j in range(robots):
         errors = fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
         assert len(errors) > 15 * 15, j
         five += [e[1] for e in errors if COMPARED[0] <= e[0] <= COMPARED[1]]
-        outage += [e for e in errors if 15.5 <= e[0] <= 45.0]
-        stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
-                 if 15.5 <= m.header.stamp.to_sec() <= 45.0 and m.pose.covariance[0] > 1e-4]
-        assert not stale, 'tag %d held (stale) while the centre camera was out: a side camera sees it' % j
-    worst = max(outage, key=lambda e: e[1])
+        for camera, start, end in outages:
+            during = [e for e in errors if start + 0.5 <= e[0] <= end]
+            worst[camera] = max([worst.get(camera, (0.0, 0.0))] + during, key=lambda e: e[1])
+            stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
+                     if start + 0.5 <= m.header.stamp.to_sec() <= end and m.pose.covariance[0] > 1e-4]
+            assert not stale, 'tag %d held (stale) while camera %d was out: another camera sees it' % (j, camera)
     # The shipped three cameras on the same robots (same seed and area), scored over the same seconds.
     launch.stop_all()
     clear_parameters(ros)
@@ -100,12 +104,12 @@ def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_
     three = [e[1] for j in range(robots) for e in fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
              if COMPARED[0] <= e[0] <= COMPARED[1]]
     print('fused position RMSE over %g-%g s: five cameras %.2f mm (p95 %.2f), three cameras %.2f mm (p95 %.2f); '
-          'five with the centre camera out for 30 s: RMSE %.2f mm, max %.2f mm at %.1f s'
-          % (COMPARED[0], COMPARED[1], rmse(five) * 1e3, np.percentile(five, 95) * 1e3, rmse(three) * 1e3,
-             np.percentile(three, 95) * 1e3, rmse([e[1] for e in outage]) * 1e3, worst[1] * 1e3, worst[0]))
+          'worst error of five with camera 0 (centre) out for 30 s: %.2f mm at %.1f s, with camera 1 out: %.2f mm '
+          'at %.1f s' % (COMPARED[0], COMPARED[1], rmse(five) * 1e3, np.percentile(five, 95) * 1e3, rmse(three) * 1e3,
+                         np.percentile(three, 95) * 1e3, worst[0][1] * 1e3, worst[0][0], worst[1][1] * 1e3, worst[1][0]))
     assert len(three) > 0.8 * len(five)
     assert rmse(five) <= rmse(three)
-    assert worst[1] <= 10e-3
+    assert all(error <= 10e-3 for _, error in worst.values()), worst
 
 
 @pytest.fixture(scope='module')

@@ -67,9 +67,16 @@ def test_bands_cover_the_image_and_a_tag_is_followed_where_it_goes():
     assert tag == 5 and b[0] <= 100 and b[2] >= 150 and b[1] <= 890 and b[3] >= 930
     search.frame = 3                                                      # band 3 holds the box: no box
     assert search.boxes(0.5, 1620, 1220)[2] == []
-    search.update(1.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))          # unseen for 0.6 s: forgotten
+    # Missed for a while (a marker the detector finds in some frames only): still searched where it goes.
+    for k in range(1, 16):
+        search.update(0.4 + k / 15.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
     search.frame = 1
-    assert search.boxes(1.1, 1620, 1220) == (search.band(1), OTHERS, [])
+    _, _, [(tag, b)] = search.boxes(1.5, 1620, 1220)
+    assert tag == 5 and b[0] <= 100 and b[2] >= 230                       # from where it was to x 220 … 240
+    for k in range(16, 40):                                               # unseen for over 2 s: forgotten
+        search.update(0.4 + k / 15.0, np.zeros(0, np.int64), np.zeros((0, 4, 2)))
+    search.frame = 1
+    assert search.boxes(3.1, 1620, 1220) == (search.band(1), OTHERS, [])
 
 
 def test_a_stream_starts_with_the_whole_image_and_large_markers_widen_the_bands():

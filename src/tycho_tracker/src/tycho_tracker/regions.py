@@ -1,10 +1,13 @@
 """Where to search a frame for markers: around the tags' predicted positions, plus one band of the image
 per frame, instead of the whole frame every time.
 
-Each tag seen recently gets a box: its last corners, moved by its speed over the time since, grown by
-`margin` px (room for the thresholding, the marker's white border, a start or a turn: at 500 px/m
-and 15 fps an e-puck moves at most 4.5 px per frame (0.13 m/s), a turn at 2 rad/s moves a corner
-less than 2 px; a tag moved further, by hand, is lost to its box and found again by the band search).
+Each tag seen in the last `search_lost_for` seconds gets a box: its last corners, moved by its speed
+over the time since, grown by `margin` px (room for the thresholding, the marker's white border, a
+start or a turn: at 500 px/m and 15 fps an e-puck moves at most 4.5 px per frame (0.13 m/s), a turn at
+2 rad/s moves a corner less than 2 px; a tag moved further, by hand, is lost to its box and found
+again by the band search). A tag missed in a frame keeps its box for a while: a marker that the
+detector finds only in some frames (small, blurred, beside a dark floor joint) is found whenever it
+can be, not only when its band comes round (once in `bands` frames, with half the windows).
 
 The image is cut into `bands` horizontal bands overlapping by `overlap` px (more than a marker's
 extent with its white border, so a marker on a cut is wholly in one band; markers seen larger than
@@ -43,11 +46,11 @@ def frames_to_find(bands):
 class RegionSearch(object):
     """The band and boxes of each frame and what was found in them; one per camera."""
 
-    def __init__(self, bands, margin=12, overlap=40, lost_after=0.5, max_speed=2000.0):
+    def __init__(self, bands, margin=12, overlap=40, lost_after=0.5, search_lost_for=2.0, max_speed=2000.0):
         if bands < 1:
             raise ValueError('bands must be at least 1')
         self.bands, self.margin, self.overlap = bands, margin, overlap
-        self.lost_after, self.max_speed = lost_after, max_speed
+        self.lost_after, self.search_lost_for, self.max_speed = lost_after, search_lost_for, max_speed
         self.size = None
         self.frame = 0
         self.last_time = -float('inf')
@@ -76,7 +79,7 @@ class RegionSearch(object):
         seen = np.array([self.tags[tag][0] for tag in tags])
         corners = np.array([self.tags[tag][1] for tag in tags])
         velocity = np.array([self.tags[tag][2] for tag in tags])
-        dt = np.clip(t - seen, 0.0, self.lost_after)
+        dt = np.clip(t - seen, 0.0, self.search_lost_for)
         moved = corners + velocity[:, None, :] * dt[:, None, None]
         low = np.floor(np.minimum(corners.min(axis=1), moved.min(axis=1)) - self.margin)
         high = np.ceil(np.maximum(corners.max(axis=1), moved.max(axis=1)) + self.margin) + 1
@@ -105,7 +108,7 @@ class RegionSearch(object):
                 if math.hypot(*velocity) > self.max_speed:   # a jump (a misread, a tag moved by hand): no prediction
                     velocity = (0.0, 0.0)
             self.tags[tag] = (t, quad, velocity, (x, y))
-        self.tags = {tag: state for tag, state in self.tags.items() if t - state[0] <= self.lost_after}
+        self.tags = {tag: state for tag, state in self.tags.items() if t - state[0] <= self.search_lost_for}
 
 
 def inside(box, other):

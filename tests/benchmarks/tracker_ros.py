@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""Benchmark of the tracker with ROS in the loop: --frames simulated 1620 × 1220 bgr8 frames of camera 2
-(default realism, the robots moving) published as sensor_msgs/Image at --rate Hz to one tracker node (as
-camera_pipeline.launch runs it); CPU of the tracker process per processed frame (from /proc: message
-deserialisation, conversion to grey, detection, both messages), frames processed of frames sent, and the
+"""Benchmark of the tracker with ROS in the loop: --frames simulated 1620 × 1220 frames of camera 2
+(default realism, the robots moving) as image_proc's camera/image_rect holds them (mono8: the raw Bayer
+frame with lens distortion, debayered and rectified), published as sensor_msgs/Image at --rate Hz to one
+tracker node (as camera_pipeline.launch runs it); CPU of the tracker process per processed frame (from
+/proc: message deserialisation, detection, both messages), frames processed of frames sent, and the
 tags found per frame, for 20 and 50 tags, with the full-frame and the region search.
 
     tools/ws-env python3 tests/benchmarks/tracker_ros.py [--frames 150] [--rate 5] [--tags 20 50]
@@ -25,11 +26,13 @@ ONE_CAMERA = os.path.join(WORKSPACE, 'tests', 'integration', 'launch', 'one_came
 
 def frames_of(tags, count):
     from tycho_sim.arena import Arena
+    from tycho_sim.lens import Rectifier
     arena = Arena(robot_ids=range(tags), seed=1, realism='default')
+    rectifier = Rectifier(arena.cameras[2].info)      # image_proc's image_rect of the raw frame
     frames = []
     for _ in range(count):
         arena.step(1 / 15.0)
-        frames.append(arena.renderers[2].render(arena.scene, arena.frame))
+        frames.append(rectifier.mono(arena.renderers[2].render(arena.scene, arena.frame)))
     return frames
 
 
@@ -48,7 +51,7 @@ def run(rospy, launches, home, tags, frames, rate, search):
     pid = node_pid(rospy, '/camera_0/tracker')
     messages = []
     for frame in frames:
-        msg = Image(height=frame.shape[0], width=frame.shape[1], encoding='bgr8', step=frame.shape[1] * 3,
+        msg = Image(height=frame.shape[0], width=frame.shape[1], encoding='mono8', step=frame.shape[1],
                     data=frame.tobytes())
         messages.append(msg)
     time.sleep(2.0)

@@ -92,7 +92,7 @@ def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_
         five += [e[1] for e in errors if COMPARED[0] <= e[0] <= COMPARED[1]]
         for camera, start, end in outages:
             during = [e for e in errors if start + 0.5 <= e[0] <= end]
-            worst[camera] = max([worst.get(camera, (0.0, 0.0))] + during, key=lambda e: e[1])
+            worst[camera] = max([worst.get(camera, (0.0, 0.0, 0.0))] + during, key=lambda e: e[1])
             stale = [m for m in recorded['/epuck_%d/odometry/filtered' % j]
                      if start + 0.5 <= m.header.stamp.to_sec() <= end and m.pose.covariance[0] > 1e-4]
             assert not stale, 'tag %d held (stale) while camera %d was out: another camera sees it' % (j, camera)
@@ -109,7 +109,7 @@ def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_
                          np.percentile(three, 95) * 1e3, worst[0][1] * 1e3, worst[0][0], worst[1][1] * 1e3, worst[1][0]))
     assert len(three) > 0.8 * len(five)
     assert rmse(five) <= rmse(three)
-    assert all(error <= 10e-3 for _, error in worst.values()), worst
+    assert all(error <= 10e-3 for _, error, _ in worst.values()), worst
 
 
 @pytest.fixture(scope='module')

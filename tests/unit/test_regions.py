@@ -4,6 +4,7 @@ import cv2
 import numpy as np
 import yaml
 
+from tycho_common.images import GreyFrame
 from tycho_sim.arena import Arena
 from tycho_common.aruco import MarkerDetector, marker_image
 from tycho_tracker.regions import (ALL, FIRST, OTHERS, RegionSearch, detect_in_mosaic, detect_in_regions, frames_to_find,
@@ -170,3 +171,21 @@ def test_a_marker_found_under_two_ids_is_kept_once_as_the_tracked_one_or_not_at_
     assert one_per_place(ids, corners, tracked={12, 37, 5})[0].tolist() == [5]
     neighbours = np.concatenate([square + 100, square + 120])                   # two tags side by side
     assert one_per_place(np.array([1, 2]), neighbours, tracked=set())[0].tolist() == [1, 2]
+
+
+def test_a_marker_the_refinement_had_to_move_far_is_detected_again_by_the_full_detector():
+    tracker = MarkerTracker.from_config({'search': 'regions'})
+    grey = cv2.GaussianBlur(np.full((300, 400), 200, np.uint8), (0, 0), 1)
+    grey[100:140, 200:240] = cv2.resize(marker_image(tracker.detector.dictionary, 7, 6), (40, 40),
+                                        interpolation=cv2.INTER_NEAREST)
+    grey = cv2.GaussianBlur(grey, (0, 0), 1.0)
+    ids, truth = tracker.detector.detect(grey)
+    assert ids.tolist() == [7]
+    frame = GreyFrame(grey)
+    # A quad 4 px off (what the first thresholding window alone returns for some blurred markers),
+    # which the refinement pulled back 2 px only; and one the refinement moved by a fraction of a pixel.
+    found = np.array([truth[0] + 4.0, truth[0] + 0.3])
+    refined = found - [[[2.0, 2.0]], [[0.3, 0.3]]]
+    again = tracker._detected_again(frame, np.array([7, 7]), found, refined.copy())
+    assert np.abs(again[0] - truth[0]).max() < 0.3                       # found again, where it is
+    assert np.array_equal(again[1], refined[1])                            # left as it was

@@ -1,4 +1,6 @@
 """What the tracker node does with one image, and its parameters."""
+import numpy as np
+
 from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import CAMERA_HEALTH_PARAMS, DIAGNOSTIC_PARAMS
 from tycho_common.params import Param, one_of, positive, read_params
@@ -6,7 +8,7 @@ from tycho_common import aruco
 from tycho_common.images import GreyFrame
 from tycho_tracker.edges import corners_from_edges, read_boxes
 from tycho_common.positions import corners_message, positions_message
-from tycho_tracker.regions import ALL, FIRST, OTHERS, RegionSearch, detect_in_regions
+from tycho_tracker.regions import ALL, FIRST, OTHERS, RegionSearch, detect_in_box, detect_in_regions
 
 
 def _dictionary(name):
@@ -60,6 +62,8 @@ def detector_overrides(has_param, get_param):
 
 
 DEFAULTS = {param.name: param.default for param in TRACKER_PARAMS}
+REDETECT_MOVE = 1.2     # px: a corner the refinement moved further was found by a doubtful quad
+REDETECT_MARGIN = 12    # px around such a marker searched again (the region search's box margin)
 
 
 def window_split(parameters):
@@ -117,8 +121,31 @@ class MarkerTracker(object):
                                              self.band_detectors[windows])
             self.regions.update(t, ids, corners)
         if self.edge_refinement:
-            corners = corners_from_edges(frame.convert(read_boxes(corners)), corners)
+            refined = corners_from_edges(frame.convert(read_boxes(corners)), corners)
+            if self.regions is not None:
+                refined = self._detected_again(frame, ids, corners, refined)
+            corners = refined
         return ids, corners
+
+    def _detected_again(self, frame, ids, found, refined):
+        """`refined` (n, 4, 2) with each marker whose corners the edge refinement moved further than
+        REDETECT_MOVE from where the region search `found` them detected again in its box by the full
+        detector, and refined: the first thresholding window alone (the quick detector of the tags'
+        boxes) returns, for some small blurred markers, a quad a few pixels off that the refinement
+        cannot pull back whole, where the full detector's windows find the marker to a third of a
+        pixel."""
+        moved = np.hypot(*(refined - np.asarray(found, np.float64).reshape(-1, 4, 2)).transpose(2, 0, 1)).max(axis=1)
+        height, width = frame.shape
+        for k in np.flatnonzero(moved > REDETECT_MOVE):
+            low = np.floor(refined[k].min(axis=0)) - REDETECT_MARGIN
+            high = np.ceil(refined[k].max(axis=0)) + REDETECT_MARGIN + 1
+            box = tuple(int(v) for v in np.clip(np.concatenate([low, high]), 0, [width, height, width, height]))
+            again_ids, again = detect_in_box(self.detector.detect, frame.convert([box]), box)
+            match = np.flatnonzero(np.asarray(again_ids) == ids[k])
+            if len(match):
+                quad = np.asarray(again[match[0]], np.float64)[None]
+                refined[k] = corners_from_edges(frame.convert(read_boxes(quad)), quad)[0]
+        return refined
 
     def messages(self, image, secs, nsecs, frame_id=''):
         """(positions_stamped, marker_corners) messages of the image (as markers()) stamped (secs, nsecs)."""

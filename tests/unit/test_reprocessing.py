@@ -240,3 +240,20 @@ def test_what_is_made_again():
     assert made_again('/camera_1/calibration') and made_again('/camera_1/view') and made_again('/camera_1/tag_poses')
     assert not made_again('/camera_1/tracker/marker_corners') and not made_again('/recorder/state')
     assert not made_again('/camera_1/camera/image_rect_color/compressed')
+
+
+def test_the_recorded_span_holds_the_first_and_last_messages_to_the_nanosecond(tmp_path):
+    import genpy
+    import rosbag
+    from sensor_msgs.msg import CameraInfo
+    from tycho_recorder.reprocess import recorded_span
+    path = str(tmp_path / 'span.bag')
+    times = [genpy.Time(1797851512, 999999999), genpy.Time(1797851513, 66666666), genpy.Time(1797851513, 366666666)]
+    with rosbag.Bag(path, 'w') as bag:
+        for t in times:
+            bag.write('/camera_2/camera/camera_info', CameraInfo(), t)
+    with rosbag.Bag(path) as bag:
+        # What float seconds lose: the first time rounds up, the last down.
+        assert genpy.Time.from_sec(bag.get_start_time()) > times[0] and genpy.Time.from_sec(bag.get_end_time()) < times[-1]
+        start, end = recorded_span(bag)
+        assert [t for _, _, t in bag.read_messages(start_time=start, end_time=end)] == times

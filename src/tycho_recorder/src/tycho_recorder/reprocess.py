@@ -170,6 +170,15 @@ def video_cameras(bag_path, names):
     return found
 
 
+def recorded_span(bag):
+    """(start, end) genpy.Time of an open rosbag.Bag, holding its first and last messages' times:
+    rosbag gives them in float seconds, a quarter of a microsecond coarse at today's times, so the
+    span is widened by a microsecond (frames are milliseconds apart)."""
+    import genpy
+    margin = genpy.Duration(0, 1000)
+    return genpy.Time.from_sec(bag.get_start_time()) - margin, genpy.Time.from_sec(bag.get_end_time()) + margin
+
+
 def retracked_frames(video_path, name, tracker_config, problems, span=None):
     """([Frame] of camera `name`'s images in the video bag at `video_path` tracked again — the tracker
     node's detection (tycho_tracker.tracker.MarkerTracker) on every image, in recorded order —, [(time,
@@ -321,13 +330,11 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
 def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken, video=None):
     """Transformed of camera `name` of the bag at `bag_path` (one process per camera); with `video`
     (video bag path, tracker configuration), its frames tracked again from the video bag's images."""
-    import genpy
     import rosbag
     problems, frames, tracked = {}, None, []
     with rosbag.Bag(bag_path) as bag:
         if video is not None:     # the experiment is what the summary bag recorded
-            span = (genpy.Time.from_sec(bag.get_start_time()), genpy.Time.from_sec(bag.get_end_time()))
-            frames, tracked = retracked_frames(video[0], name, video[1], problems, span)
+            frames, tracked = retracked_frames(video[0], name, video[1], problems, recorded_span(bag))
         camera = read_camera(bag, name, ticks, taken, frames)
     chosen = calibrations_of(camera, calibration_dir, params['use_camera_pose'], bag_path)
     return transform_camera(camera, chosen, dict(params, subpixel_corners=camera.subpixel), tracked, problems)

@@ -197,13 +197,13 @@ class VirtualDisplay(object):
         return False
 
 
-def calibrated_sim_session(node_name, calibration='board', **calibration_args):
+def calibrated_sim_session(node_name, calibration='board', arena='', **calibration_args):
     """Context manager for the benchmarks: a private roscore with this process as node `node_name` and
-    the simulated cameras calibrated — calibration 'board': by transformer_calibration.launch with
-    `calibration_args` (e.g. arena); 'truth': the simulator's true camera poses (no calibration error,
-    tycho_sim.arena.write_true_calibrations, with `calibration_args` arena_path, arena_origin) —; gives
-    (rospy, launches, home directory, calibration directory) and stops every launch and the roscore at
-    the end."""
+    the cameras of `arena` (an arena description's path; empty: the shipped one) calibrated —
+    calibration 'board': by transformer_calibration.launch with `calibration_args` (e.g.
+    real_time_factor); 'truth': the simulator's true camera poses, no calibration error
+    (tycho_sim.arena.write_true_calibrations) —; gives (rospy, launches, home directory, calibration
+    directory) and stops every launch and the roscore at the end."""
     import contextlib
     import os
     import tempfile
@@ -221,10 +221,11 @@ def calibrated_sim_session(node_name, calibration='board', **calibration_args):
             directory = os.path.join(home, 'calibration')
             try:
                 if calibration == 'truth':
-                    write_true_calibrations(directory, **calibration_args)
+                    write_true_calibrations(directory, arena or None)
                 else:
+                    launch_args = dict(calibration_args, **({'arena': arena} if arena else {}))
                     launches.start('tycho_launchers', 'transformer_calibration.launch', camera='sim',
-                                   calibration_dir=directory, **calibration_args).wait(600)
+                                   calibration_dir=directory, **launch_args).wait(600)
                     launches.stop_all()
                 yield rospy, launches, home, directory
             finally:

@@ -59,10 +59,10 @@ def main():
     arena = os.path.abspath(args.arena) if args.arena else ''
     cameras = camera_names(load_arena(arena or None))
     real_time = args.factor >= 1.0
-    calibration_args = {'arena_path': arena or None} if args.calibration == 'truth' else (
-        {'arena': arena} if arena else {})
-    with calibrated_sim_session('pipeline_benchmark', args.calibration, **calibration_args) as (
-            rospy, launches, home, calibration):
+    launch_args = {'arena': arena} if arena else {}
+    if not real_time:
+        launch_args.update(use_sim_time='true', real_time_factor=args.factor)
+    with calibrated_sim_session('pipeline_benchmark', args.calibration, arena) as (rospy, launches, home, calibration):
         import rosnode
         from roslib.message import get_message_class
         from nav_msgs.msg import Odometry
@@ -73,9 +73,7 @@ def main():
 
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin',
                        robot_count=args.robots, calibration_dir=calibration, search=args.search,
-                       camera_output=args.camera_output, tracker_image=args.tracker_image,
-                       **dict({'arena': arena} if arena else {},
-                              **({} if real_time else {'use_sim_time': 'true', 'real_time_factor': args.factor})))
+                       camera_output=args.camera_output, tracker_image=args.tracker_image, **launch_args)
         arrivals = []
 
         def fused(msg):

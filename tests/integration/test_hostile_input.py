@@ -386,9 +386,7 @@ def test_fused_pipeline_under_attack(ros, launch, calibration_dir):
         t0 = clock.now()
         clock.sleep(8.0, timeout=8.0 / ATTACK_SPEED * 4)
         window = (t0 + 1.0, t0 + 7.0)
-        delivered = [msg for topic in frames.messages for msg in frames.get(topic)]
-        for subscriber in frames.subscribers:     # the attack's own frames are not needed
-            subscriber.unregister()
+        delivered = [msg for messages in frames.stop().values() for msg in messages]   # not the attack's own
         counts = []
         for j in range(ROBOTS):
             measured = {round(msg.header.stamp.to_sec(), 3) for msg in delivered

@@ -109,10 +109,9 @@ def test_an_experiment_is_recorded_on_argos_signal(ros, launch, calibration_dir,
         print('%s: %d of %d messages published while recording (%.2f %%), %.1f MB'
               % (os.path.basename(path), found, expected, 100.0 * found / expected, os.path.getsize(path) / 1e6))
         if path == summary_bag:
-            # A message the test had received when it asked for the stop may still have been on its way
-            # to the recorder: only those may be missing.
-            during = {t: [s for s in stamps if s < stop_time - 0.5] for t, stamps in lost.items()}
-            assert not any(during.values()) and found >= 0.999 * expected, 'lost while recording: %s' % during
+            # Everything the test had received when it asked for the stop: the recorder's ~stop_delay lets
+            # the messages still on their way to it arrive.
+            assert not lost, 'lost while recording: %s' % lost
         else:
             # Raw images (1.5 MB each, 22 MB/s) on a machine whose disk is slow: the image publisher's
             # queue drops one now and then (a clean-clone CI lost 2 of 413 early in the recording).

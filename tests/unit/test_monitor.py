@@ -1,4 +1,7 @@
 """What the monitoring shows: health levels, the RViz markers, the status table."""
+import threading
+import time
+
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
@@ -31,6 +34,34 @@ def test_rates_over_the_last_second_and_camera_levels():
     assert camera_health(12.0, 12.0, 0.05, CAMERA)[0] == WARN
     assert camera_health(15.0, 9.0, 0.05, CAMERA) == (WARN, 'processing 9.0 of 15.0 images a second')
     assert camera_health(15.0, 15.0, 0.4, CAMERA) == (WARN, 'latency 400 ms')
+
+
+def test_rates_are_read_while_callbacks_add():
+    """The diagnostics timer reads while subscriber threads add (an unguarded deque raised 'mutated
+    during iteration')."""
+    rate = EventRate(window=0.01)
+    stop = threading.Event()
+    errors = []
+
+    def add():
+        while not stop.is_set():
+            rate.add(time.monotonic(), 1.0)
+
+    def read():
+        try:
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:
+                rate.total(time.monotonic())
+        except RuntimeError as e:
+            errors.append(e)
+        stop.set()
+
+    threads = [threading.Thread(target=add), threading.Thread(target=read)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors
 
 
 def test_markers_of_robots_their_trails_and_the_views():

@@ -8,7 +8,7 @@ import pytest
 from tycho_common.checks import Problem
 from tycho_recorder.machine import (ERROR, IDLE, RECORDING, START, STOP, Recorder, Requests, collapsed)
 
-PARAMS = {'start_timeout': 1.0, 'duration': 0.0}
+PARAMS = {'start_timeout': 1.0, 'duration': 0.0, 'stop_delay': 0.0}
 
 
 class Backend(object):
@@ -107,6 +107,31 @@ def test_start_waits_for_the_recorders_and_gives_up_after_start_timeout():
     assert not recorder.start()
     assert recorder.state == ERROR and 'did not subscribe within 1 s to /camera_0/view' in states[-1][2]
     assert backend.calls[-1] == ('end', 2) and not recorder.recording
+
+
+def test_a_stop_asked_for_waits_stop_delay_of_the_ros_clock_and_not_forever_when_it_stopped():
+    ros_time, wall = [50.0], [0.0]
+
+    def sleep(seconds):
+        wall[0] += seconds
+        ros_time[0] += seconds * ros_rate[0]
+    recorder, backend, states, _ = machine(dict(PARAMS, stop_delay=1.0), clock=lambda: ros_time[0],
+                                           monotonic=lambda: wall[0])
+    recorder.sleep = sleep
+    for rate in (0.25, 0.0):                      # a slow simulation, then a paused one
+        ros_rate = [rate]
+        recorder.apply(START)
+        ros_time[0], wall[0] = 50.0, 0.0
+        recorder.apply(STOP)
+        assert backend.calls[-1][0] == 'end' and recorder.state == IDLE
+        assert (ros_time[0], wall[0]) == ((pytest.approx(51.0), pytest.approx(4.0)) if rate else
+                                          (50.0, pytest.approx(11.0)))
+    ros_rate = [1.0]
+    recorder.start()
+    ros_time[0], wall[0] = 50.0, 0.0
+    backend.dead = ['/b/3-video.bag']
+    recorder.watch()                              # an error stops at once
+    assert wall[0] == 0.0 and recorder.state == ERROR
 
 
 def test_repeated_requests_change_nothing_and_say_so():

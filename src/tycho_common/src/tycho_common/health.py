@@ -5,6 +5,7 @@ The window is 1 s and the updater publishes once a second, so a camera that stop
 2 s, and OK again within 2 s of its return (on the node's clock: simulated time in simulations).
 """
 import collections
+import threading
 
 from tycho_common.params import Param, positive
 
@@ -15,23 +16,27 @@ WINDOW = 1.0     # s
 
 class EventRate(object):
     """Events (with an optional value each) over the last `window` s. When the clock goes back by more
-    than the window (a new `rosbag play --clock`), the events of the later time line are forgotten."""
+    than the window (a new `rosbag play --clock`), the events of the later time line are forgotten.
+    Safe across threads: subscriber callbacks add while the diagnostics timer reads."""
 
     def __init__(self, window=WINDOW):
         self.window = window
         self.events = collections.deque()
+        self._lock = threading.Lock()
 
     def add(self, t, value=None):
-        if self.events and t < self.events[-1][0] - self.window:
-            self.events.clear()
-        self.events.append((t, value))
+        with self._lock:
+            if self.events and t < self.events[-1][0] - self.window:
+                self.events.clear()
+            self.events.append((t, value))
 
     def _recent(self, now):
-        if self.events and self.events[-1][0] > now + self.window:
-            self.events.clear()
-        while self.events and self.events[0][0] < now - self.window:
-            self.events.popleft()
-        return [v for t, v in self.events if t <= now]
+        with self._lock:
+            if self.events and self.events[-1][0] > now + self.window:
+                self.events.clear()
+            while self.events and self.events[0][0] < now - self.window:
+                self.events.popleft()
+            return [v for t, v in self.events if t <= now]
 
     def rate(self, now):
         return len(self._recent(now)) / self.window

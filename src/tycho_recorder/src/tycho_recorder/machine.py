@@ -18,6 +18,9 @@ import time
 START, STOP = 'start', 'stop'
 IDLE, STARTING, RECORDING, STOPPING, ERROR = 'idle', 'starting', 'recording', 'stopping', 'error'
 CONFIRM_POLL = 0.2    # s between checks that the recorders subscribed
+STOP_DELAY_POLL = 0.05   # s between looks at the clock while the last messages come in
+STOP_DELAY_WALL = 10.0   # s of the monotonic clock beyond ~stop_delay after which a stopped ROS clock is
+                         # not waited for
 
 
 def collapsed(requests):
@@ -91,7 +94,7 @@ class Recorder(object):
                 return
             self.start()
         elif self.recording:
-            self.stop()
+            self.stop(delayed=True)
         else:
             self.say('stop while idle', 'recorder: stop asked, but nothing is recording; nothing changed')
 
@@ -119,9 +122,13 @@ class Recorder(object):
         self.say('recording started', 'recorder: recording %s' % ', '.join(self.bags))
         return True
 
-    def stop(self, error=None):
-        """Stops both recorders and checks their bags; whether all went well."""
+    def stop(self, error=None, delayed=False):
+        """Stops both recorders and checks their bags; whether all went well. `delayed` (a stop asked
+        for): first ~stop_delay s of the ROS clock, so that what was published up to the request (a
+        camera pipeline's last frames are still on their way) reaches the bags."""
         self.set_state(STOPPING, self.bags, error or 'stopping')
+        if delayed:
+            self._wait_for_in_flight()
         outcomes = self.backend.end(self.recordings)
         self.recordings, self.started_at = None, None
         text = '; '.join(text for _, text in outcomes)
@@ -129,6 +136,12 @@ class Recorder(object):
         self.set_state(IDLE if ok else ERROR, self.bags, '%s: %s' % (error, text) if error else text)
         self.say('recording stopped', 'recorder: %s%s' % ('%s: ' % error if error else '', text))
         return ok
+
+    def _wait_for_in_flight(self):
+        delay = self.params['stop_delay']
+        until, deadline = self.clock() + delay, self.monotonic() + delay + STOP_DELAY_WALL
+        while self.clock() < until and self.monotonic() < deadline:
+            self.sleep(STOP_DELAY_POLL)
 
     def watch(self):
         """While recording: a recorder that died, or the disk filling, stops the recording."""
@@ -154,7 +167,7 @@ class Recorder(object):
                 if duration and self.state == ERROR:
                     return 1
                 if duration and self.started_at is not None and self.clock() - self.started_at >= duration:
-                    return 0 if self.stop() else 1
+                    return 0 if self.stop(delayed=True) else 1
                 kind = self.requests.take(timeout=0.5)
                 if kind is None:
                     self.watch()

@@ -54,10 +54,13 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     assert (odom.header.stamp.secs, odom.header.stamp.nsecs) == (now.secs, 5)
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
     assert odom.header.frame_id == 'odom' and odom.child_frame_id == 'base_link_7'
-    # The camera's own precision: whole-pixel corners (their rounding added) at 2 mm/px, top_edge yaw.
-    from tycho_transformer.transform import Calibration, CORNER_SIGMA, measurement_covariance, pose_covariance
+    # The camera's own precision: at 2 mm/px, top_edge yaw, the corner noise measured from its one marker
+    # (whole-pixel corners) after the prior.
+    from tycho_transformer.transform import Calibration, CornerNoise, measurement_covariance, pose_covariance
+    noise = CornerNoise(subpixel=False)
+    noise.add(np.reshape(EXAMPLE_MESSAGE[1:], (1, 4, 2)))
     expected = pose_covariance(measurement_covariance(Calibration(-800.0, 600.0, 0.1, 0.002), 0.04, 'top_edge',
-                                                      (CORNER_SIGMA ** 2 + 1 / 12.0) ** 0.5))
+                                                      noise.sigma))
     assert list(odom.pose.covariance) == pytest.approx(list(expected), rel=1e-12)
     assert odom.pose.covariance[0] == odom.pose.covariance[7] > 0 and odom.pose.covariance[35] > 0
 

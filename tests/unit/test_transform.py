@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 from tycho_common.positions import decode_positions
-from tycho_transformer.transform import (Calibration, CalibrationError, arena_from_pixels,
-                                         calibration_from_values, frame_poses, tag_poses)
+from tycho_transformer.transform import (CORNER_SIGMA, NOISE_FLOOR, NOISE_WINDOW, WHOLE_PIXEL_VARIANCE, Calibration,
+                                         CalibrationError, CameraGeometry, CornerNoise, arena_from_pixels,
+                                         calibration_from_values, corner_variances, frame_poses,
+                                         measurement_covariance, tag_poses)
 
 EXAMPLE = Calibration(x_offset=-800.0, y_offset=600.0, angular_offset=0.1, scale_factor=0.002)
 EXAMPLE_MESSAGE = [5, 6, 7, 810, 590, 830, 591, 830, 611, 809, 610]
@@ -87,3 +89,62 @@ def test_calibration_values_are_checked():
         calibration_from_values(dict(good, x_offset='1e-05'), 'f.yaml')
     with pytest.raises(CalibrationError, match='> 0'):
         calibration_from_values(dict(good, scale_factor=0.0), 'f.yaml')
+
+
+def squares(rng, count, side=(15.0, 25.0)):
+    """`count` markers' corners (count, 4, 2): squares of random side, turn, place and corner order."""
+    unit = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    out = []
+    for _ in range(count):
+        yaw, size = rng.uniform(-math.pi, math.pi), rng.uniform(*side)
+        c, s = math.cos(yaw), math.sin(yaw)
+        corners = size * unit @ np.array([[c, -s], [s, c]]).T + rng.uniform(100, 1500, 2)
+        out.append(corners[::-1] if rng.random() < 0.5 else corners)      # either turning order
+    return np.array(out)
+
+
+def test_corner_variances_measure_the_corners_spread_about_a_square():
+    rng = np.random.default_rng(3)
+    perfect = squares(rng, 200)
+    assert np.allclose(corner_variances(perfect), 0.0, atol=1e-9)
+    for sigma in (0.1, 0.3, 1.0):
+        noisy = perfect + rng.normal(0.0, sigma, perfect.shape)
+        assert np.mean(corner_variances(noisy)) == pytest.approx(sigma ** 2, rel=0.1)
+    sheared = perfect.copy()
+    sheared[:, 0] += (3.0, 0.0)      # one corner 3 px off: the fit takes a quarter each into place and size
+    assert np.allclose(corner_variances(sheared), 9.0 / 2 / 4, rtol=1e-9)
+    assert corner_variances(np.zeros((0, 4, 2))).shape == (0,)
+
+
+def test_corner_noise_is_measured_from_the_markers_or_fixed():
+    rng = np.random.default_rng(4)
+    measured = CornerNoise()
+    assert measured.sigma == pytest.approx(CORNER_SIGMA)
+    for _ in range(3 * NOISE_WINDOW // 10):      # frames of 10 markers with corners of 0.3 px
+        markers = squares(rng, 10)
+        measured.add(markers + rng.normal(0.0, 0.3, markers.shape))
+    assert measured.sigma == pytest.approx(0.3, rel=0.08)
+    before = measured.variance
+    wild = squares(rng, 1)
+    wild[0, 0] += (50.0, 0.0)                      # a bad quad, not noise: it counts as NOISE_CLIP × at most
+    measured.add(wild)
+    assert measured.variance < before * 1.04
+    measured.add(np.zeros((0, 4, 2)))
+    clean = CornerNoise()
+    for _ in range(300):
+        clean.add(squares(rng, 10))
+    assert clean.sigma == pytest.approx(NOISE_FLOOR)             # noiseless corners never claim less
+    fixed = CornerNoise(0.2, subpixel=False)
+    fixed.add(squares(rng, 10) + rng.normal(0.0, 2.0, (10, 4, 2)))
+    assert fixed.variance == pytest.approx(0.2 ** 2 + WHOLE_PIXEL_VARIANCE)
+    assert CornerNoise.from_params({'corner_sigma': 0.0, 'subpixel_corners': True}).fixed is False
+    assert CornerNoise.from_params({'corner_sigma': 0.2, 'subpixel_corners': True}).sigma == pytest.approx(0.2)
+
+
+def test_a_camera_geometry_states_the_covariance_of_its_corner_noise():
+    geometry = CameraGeometry(EXAMPLE, 'similarity', 0.04, 'square_fit')
+    for sigma in (0.05, 0.15, 0.4):
+        planar, full = geometry.covariances(sigma)
+        assert planar == pytest.approx(measurement_covariance(EXAMPLE, 0.04, 'square_fit', sigma), rel=1e-12)
+        assert (full[0], full[7], full[35]) == pytest.approx((planar[0], planar[4], planar[8]), rel=1e-12)
+    assert geometry.covariances(0.3)[0][8] == pytest.approx(4 * geometry.covariances(0.15)[0][8])

@@ -35,6 +35,13 @@ _CAMERA_KEYS = {'name', 'vimba', 'video', 'intrinsics', 'sim', 'record_video'}
 _SIM_KEYS = {'position', 'yaw', 'tilt', 'lens'}
 
 
+def transformer_calibration_name(camera, since=None):
+    """The file name of camera `camera`'s transformer calibration in a calibration directory:
+    <camera>_transformer.yaml; with `since` (s from a run's start), the one that replaced it then:
+    <camera>_transformer.<since>s.yaml."""
+    return '%s_transformer.yaml' % camera if since is None else '%s_transformer.%.3fs.yaml' % (camera, since)
+
+
 class ArenaError(ValueError):
     """An arena description that cannot be used; the text says where and what to change."""
 

@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from tycho_common.arena import transformer_calibration_name
 from tycho_common.bags import (CALIBRATION_TOPIC, CAMERA_POSE_TOPIC, FUSED_TOPIC, NOT_CLOSED, RECORDER_STATE, bags_in,
                                recorder_span)
 from tycho_common.files import atomic_output, write_atomically
@@ -266,7 +267,7 @@ def write_calibrations(poses, directory, bag_name):
     for camera in sorted(poses.calibrations):
         for k, (stamp, path, text) in enumerate(poses.calibrations[camera]):
             since = (stamp - poses.start_ns) * 1e-9
-            name = '%s_transformer.yaml' % camera if k == 0 else '%s_transformer.%.3fs.yaml' % (camera, since)
+            name = transformer_calibration_name(camera, None if k == 0 else since)
             written.append(os.path.join(directory, name))
             write_atomically(written[-1], '# %s of %s, %.3f s from the start: %s as its transformer read it\n%s'
                              % ('/%s/calibration' % camera, bag_name, since, path, text))

@@ -54,7 +54,7 @@ from tycho_fusion.intake import CameraViews, fuse_tick
 from tycho_fusion.output import fused_odometry_bytes, split_stamps
 from tycho_fusion.serialise import ODOMETRY_DOUBLES, odometry_bytes_batch
 from tycho_transformer.calibration import calibration_file, read_calibration_file
-from tycho_transformer.transform import CalibrationError
+from tycho_transformer.transform import CalibrationError, pose_covariance
 from tycho_transformer.transformer import FrameTransformer, camera_geometry, keys_in_force
 
 FUSIONS = ('builtin', 'robot_localization')
@@ -272,11 +272,12 @@ def calibrations_of(camera, directory, use_camera_pose, bag_path):
 
 
 Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken stamps counts ids poses geometry '
-                                     'calibrations image_size problems tracked')
+                                     'covariances calibrations image_size problems tracked')
 Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
 (recorded), arrivals (k,) s, taken (k,) the recorded tick that took each (-1: not recorded), stamps
 (k, 2) secs and nsecs, counts (k,) poses each, ids and poses (n,) and (n, 3) x, y, yaw of them all,
-geometry (k,) which calibration made them; calibrations [(time, Calibration, CameraGeometry)];
+geometry (k,) which calibration made them, covariances (k, 9) the planar covariance of each frame's
+poses; calibrations [(time, Calibration, CameraGeometry)];
 image_size; problems {kind: (count, an example)}; tracked (re-tracked: the tracker's outputs for the
 new bag, retracked_frames)."""
 
@@ -311,12 +312,12 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
         if problem:
             _count(problems, *problem)
             continue
-        poses, _, frame_problems = transformer.poses(decoded, frame_size or image_size)
-        for problem in frame_problems:
+        done = transformer.poses(decoded, frame_size or image_size)
+        for problem in done.problems:
             _count(problems, *problem)
-        if poses:
+        if done.poses:
             rows.append((camera.arrivals.get(frame.stamp_ns, frame.received + delay), decoded.secs, decoded.nsecs,
-                         which, poses, camera.taken.get(frame.stamp_ns, -1)))
+                         which, done.poses, camera.taken.get(frame.stamp_ns, -1), done.planar))
     rows.sort(key=lambda row: row[0])
     return Transformed(camera.name, len(camera.frames), np.array([r[0] for r in rows]),
                        np.array([r[5] for r in rows], np.int64),
@@ -324,7 +325,9 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
                        np.array([len(r[4]) for r in rows], np.int64),
                        np.array([p.tag_id for r in rows for p in r[4]], np.int64),
                        np.array([(p.x, p.y, p.yaw) for r in rows for p in r[4]], np.float64).reshape(-1, 3),
-                       np.array([r[3] for r in rows], np.int64), geometries, image_size, problems, list(tracked))
+                       np.array([r[3] for r in rows], np.int64),
+                       np.array([r[6] for r in rows], np.float64).reshape(-1, 9), geometries, image_size, problems,
+                       list(tracked))
 
 
 def _read_and_transform(bag_path, name, calibration_dir, params, ticks, taken, video=None):
@@ -357,10 +360,10 @@ def frame_poses_of(done, order=None):
     """Yields (arrival, TagPoses, covariance 36) of a Transformed's frames, as its transformer sent them
     (in `order`, indices of the frames; default: arrival order)."""
     for k, rows in frame_rows(done, order):
-        geometry = done.calibrations[done.geometry[k]][2]
+        planar = tuple(done.covariances[k].tolist())
         poses = [(tag, x, y, yaw) for tag, (x, y, yaw) in zip(done.ids[rows].tolist(), done.poses[rows].tolist())]
-        yield (float(done.arrivals[k]), tag_poses_message(_time(*done.stamps[k]), 'odom', poses, geometry.planar),
-               geometry.covariance)
+        yield (float(done.arrivals[k]), tag_poses_message(_time(*done.stamps[k]), 'odom', poses, planar),
+               pose_covariance(planar))
 
 
 def _frames_of_sensor(done, sensor, ticks):
@@ -504,7 +507,7 @@ def pose_messages(done, odometry):
     """(time, topic, raw message, None) of a camera's poses (/<name>/epuck_<j>/odom), in arrival order."""
     for k, rows in frame_rows(done):
         ids = done.ids[rows].tolist()
-        covariance = done.calibrations[done.geometry[k]][2].covariance
+        covariance = pose_covariance(tuple(done.covariances[k].tolist()))
         for j, data in zip(ids, camera_odometry_bytes(done.stamps[k], 'odom', ids, done.poses[rows], covariance)):
             yield (float(done.arrivals[k]), '/%s/epuck_%d/odom' % (done.name, j),
                    (ODOMETRY, data, odometry._md5sum, None, odometry), None)

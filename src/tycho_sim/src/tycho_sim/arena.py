@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import yaml
 
-from tycho_common.arena import ArenaError, load_arena
+from tycho_common.arena import ArenaError, load_arena, transformer_calibration_name
 from tycho_common.board import CALIBRATION_TAG_IDS, board_tag_positions
 from tycho_common.files import write_atomically
 from tycho_common.paths import package_dir
@@ -76,7 +76,7 @@ def write_true_calibrations(directory, arena_path=None, arena_origin=DEFAULT_BOA
         text = ('# Tycho transformer calibration: the simulated camera\'s true pose (tycho_sim), the board at '
                 '%s.\n' % list(arena_origin)) + yaml.safe_dump(calibration_values(camera, arena_origin),
                                                                default_flow_style=None, sort_keys=False)
-        write_atomically(os.path.join(directory, '%s_transformer.yaml' % camera.name), text)
+        write_atomically(os.path.join(directory, transformer_calibration_name(camera.name)), text)
 
 
 class Arena(object):

@@ -11,6 +11,7 @@ import collections
 
 import numpy as np
 
+from tycho_common.arena import transformer_calibration_name
 from tycho_sim.arena import calibration_values, load_layout
 from tycho_sim.render import PRESETS, CameraRenderer
 from tycho_sim.world import build_scene
@@ -47,7 +48,7 @@ def write_summary_bag(path, seconds, robots=20, seed=0, arena_origin=(0.0, 0.0, 
     with rosbag.Bag(path, 'w') as bag, (rosbag.Bag(video, 'w') if video else contextlib.nullcontext()) as video_bag:
         at = genpy.Time.from_sec(start)
         for camera in cameras:
-            message = CalibrationFile(path='/simulated/%s_transformer.yaml' % camera.name,
+            message = CalibrationFile(path='/simulated/' + transformer_calibration_name(camera.name),
                                       yaml=yaml.safe_dump(calibration_values(camera, arena_origin),
                                                           default_flow_style=None))
             message.header.stamp = at

@@ -22,6 +22,7 @@ import time
 import numpy as np
 import yaml
 
+from tycho_common.arena import transformer_calibration_name
 from tycho_common.camera_model import CameraModel, CameraModelError
 from tycho_common.checks import Problem
 from tycho_common.paths import package_dir
@@ -36,7 +37,7 @@ def calibration_file(namespace, directory=None):
     if directory is None:
         directory = os.path.join(package_dir('tycho_transformer', __file__), 'config')
     name = namespace.strip('/').replace('/', '_') or 'camera'
-    return os.path.join(directory, '%s_transformer.yaml' % name)
+    return os.path.join(directory, transformer_calibration_name(name))
 
 
 def read_calibration_file(path):

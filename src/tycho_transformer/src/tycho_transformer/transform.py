@@ -41,10 +41,16 @@ class Calibration(collections.namedtuple('Calibration', 'x_offset y_offset angul
 
 CALIBRATION_KEYS = Calibration._fields
 
-CORNER_SIGMA = 0.15   # px: standard deviation of an edge-fitted corner on the simulated default preset
+CORNER_SIGMA = 0.15   # px: the corner noise a camera is assumed to have until its markers have shown theirs
+NOISE_WINDOW = 500    # markers: the corner noise is measured over about the last this many
+NOISE_FLOOR = 0.05    # px: never stated better than this (noiseless synthetic images would claim ~0)
+NOISE_CLIP = 16.0     # a marker counts for at most this many times the current variance (a bad quad is not noise)
+WHOLE_PIXEL_VARIANCE = 1.0 / 12.0   # px²: rounding a corner to whole pixels
+#: A square's corners in cyclic order as complex numbers; turning it by 90° (× 1j) moves each to the next.
+_SQUARE = np.array([-1 - 1j, 1 - 1j, 1 + 1j, -1 + 1j])
 
 
-def measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma=CORNER_SIGMA):
+def measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma):
     """Covariance (9 numbers: row-major 3 × 3 of x, y, yaw) of one tag pose from `camera` (a
     Calibration or a CameraModel), for corners with independent errors of `corner_sigma` px: the centre
     is the mean of four corners; the yaw is the direction of one edge (top_edge) or the mean of four
@@ -74,14 +80,64 @@ SUBPIXEL_CORNERS_PARAM = Param('subpixel_corners', False, bool, 'true: read trac
                                '(tycho_msgs/MarkerCorners, sub-pixel); false: tracker/positions_stamped (whole '
                                'pixels, the original)')
 
+def corner_variances(corners):
+    """(n,) px² per coordinate: how far each marker's four pixel corners (n, 4, 2) lie from the square
+    that fits them best (a similarity: translation, rotation, scale), over its 8 − 4 degrees of
+    freedom. Corners with independent errors of σ px give σ² on average; over a marker of 15–25 px
+    a rectified image's perspective departs from a square by a few hundredths of a pixel."""
+    corners = np.asarray(corners, np.float64).reshape(-1, 4, 2)
+    z = corners[..., 0] + 1j * corners[..., 1]
+    z = z - z.mean(axis=1, keepdims=True)
+    spread = np.sum(np.abs(z) ** 2, axis=1)
+    # The best fit a·square leaves spread − |Σ conj(w) z|² / Σ|w|²; corners in either turning order.
+    fitted = np.maximum(np.abs(z @ _SQUARE.conj()), np.abs(z @ _SQUARE)) ** 2 / 8.0
+    return np.maximum(spread - fitted, 0.0) / 4.0
+
+
+class CornerNoise(object):
+    """The standard deviation (px) of one camera's corners, which its covariances state: fixed
+    (`fixed` px, whole-pixel corners adding their rounding), or measured from its markers' shapes
+    (corner_variances, averaged over about the last NOISE_WINDOW markers, from CORNER_SIGMA at the
+    start). Measured, a camera whose markers are smaller, blurred or noisier says so, and a fusion
+    weighs it accordingly; rounding to whole pixels is in what is measured."""
+
+    def __init__(self, fixed=None, subpixel=True):
+        rounding = 0.0 if subpixel else WHOLE_PIXEL_VARIANCE
+        self.fixed = fixed is not None
+        self.variance = (fixed ** 2 + rounding) if self.fixed else max(CORNER_SIGMA ** 2 + rounding, NOISE_FLOOR ** 2)
+
+    @classmethod
+    def from_params(cls, params):
+        """From the transformer's ~corner_sigma (0: measured) and ~subpixel_corners."""
+        return cls(params['corner_sigma'] or None, params['subpixel_corners'])
+
+    @property
+    def sigma(self):
+        return math.sqrt(self.variance)
+
+    def add(self, corners):
+        """Takes the pixel corners (n, 4, 2) of the markers of one frame that became poses."""
+        if self.fixed or not len(corners):
+            return
+        variances = np.minimum(corner_variances(corners), NOISE_CLIP * self.variance)
+        kept = (1.0 - 1.0 / NOISE_WINDOW) ** len(variances)
+        self.variance = max(kept * self.variance + (1.0 - kept) * float(np.mean(variances)), NOISE_FLOOR ** 2)
+
+
 class CameraGeometry(object):
     """What a transformer maps with: its camera (a Calibration or a CameraModel), the line that says
-    which, and the covariance every pose of this camera gets (planar: 3 × 3 of x, y, yaw; full: 6 × 6)."""
+    which, and the covariance a pose of this camera gets for a corner noise (covariances)."""
 
-    def __init__(self, camera, description, marker_size, yaw_estimate, corner_sigma):
+    def __init__(self, camera, description, marker_size, yaw_estimate):
         self.camera, self.description = camera, description
-        self.planar = measurement_covariance(camera, marker_size, yaw_estimate, corner_sigma)
-        self.covariance = pose_covariance(self.planar)
+        # The covariance is affine in the corner variance: computed per frame from these two.
+        self._constant = np.array(measurement_covariance(camera, marker_size, yaw_estimate, 0.0))
+        self._per_variance = np.array(measurement_covariance(camera, marker_size, yaw_estimate, 1.0)) - self._constant
+
+    def covariances(self, corner_sigma):
+        """(planar 3 × 3 of x, y, yaw: 9 numbers, full 6 × 6: 36) of a pose for corners of `corner_sigma` px."""
+        planar = tuple((self._constant + self._per_variance * corner_sigma ** 2).tolist())
+        return planar, pose_covariance(planar)
 
     def intrinsics_problem(self, projection, size):
         """Why images with camera_info `projection` (P, 12 numbers) and `size` are not those the camera

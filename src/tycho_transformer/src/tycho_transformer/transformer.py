@@ -1,17 +1,19 @@
 """What a transformer does with one camera's frames, without ROS: its parameters, the calibration it
 maps with, and each frame's published tag poses. The transformer node runs it on live frames, the
 re-processing of a recorded experiment (tycho_recorder.reprocess) on a bag's."""
-import math
+import collections
+
+import numpy as np
 
 from tycho_common import aruco
 from tycho_common.checks import STAMP_PARAMS
 from tycho_common.health import DIAGNOSTIC_PARAMS
-from tycho_common.params import Param, non_negative, one_of, positive
+from tycho_common.params import Param, non_negative, one_of
 from tycho_transformer.calibration import camera_of
 from tycho_transformer.camera import IMAGE_SIZE_PARAMS
 from tycho_transformer.confirmation import CONFIRMATION_PARAMS, IdConfirmation
-from tycho_transformer.transform import (CORNER_SIGMA, SUBPIXEL_CORNERS_PARAM, YAW_ESTIMATES, CameraGeometry,
-                                         frame_poses)
+from tycho_transformer.transform import (NOISE_WINDOW, SUBPIXEL_CORNERS_PARAM, YAW_ESTIMATES, CameraGeometry,
+                                         CornerNoise, frame_poses)
 
 TRANSFORMER_PARAMS = (
     Param('dictionary', aruco.DEFAULT_DICTIONARY, str, 'ArUco dictionary: one odom topic per tag ID'),
@@ -26,8 +28,9 @@ TRANSFORMER_PARAMS = (
     Param('yaw_estimate', 'top_edge', str, 'top_edge: direction corner 0 → 1 (the original); square_fit: '
           'the same direction from all four edges, half the noise', one_of(*YAW_ESTIMATES)),
     SUBPIXEL_CORNERS_PARAM,
-    Param('corner_sigma', CORNER_SIGMA, float, 'px, standard deviation of a sub-pixel corner: the published '
-          'covariances follow from it and the calibration (whole-pixel corners add their rounding)', positive),
+    Param('corner_sigma', 0.0, float, 'px, standard deviation of a corner, from which the published covariances '
+          'follow with the calibration; 0: measured from the markers\' shapes over the last ~%d markers (whole-pixel '
+          'corners add their rounding to a fixed one)' % NOISE_WINDOW, non_negative),
 ) + CONFIRMATION_PARAMS + IMAGE_SIZE_PARAMS + STAMP_PARAMS + DIAGNOSTIC_PARAMS
 #: The transformer's parameters that re-processing takes from its launch file (the rest are defaults).
 PROCESSING_PARAMS = ('use_camera_pose', 'tag_height', 'yaw_estimate', 'subpixel_corners', 'corner_sigma',
@@ -48,16 +51,19 @@ def keys_in_force(values, overrides, use_camera_pose):
 def camera_geometry(values, source, params):
     """The CameraGeometry of the calibration keys `values` (read from `source`); CalibrationError
     naming `source` and the fix when they are unusable."""
-    rounding = 0.0 if params['subpixel_corners'] else 1.0 / 12.0   # variance of rounding to whole pixels
-    corner_sigma = math.sqrt(params['corner_sigma'] ** 2 + rounding)
     camera, description = camera_of(values, source, params['use_camera_pose'], params['tag_height'] or None)
-    return CameraGeometry(camera, description, params['marker_size'], params['yaw_estimate'], corner_sigma)
+    return CameraGeometry(camera, description, params['marker_size'], params['yaw_estimate'])
+
+
+FramePoses = collections.namedtuple('FramePoses', 'poses held problems planar covariance')
+FramePoses.__doc__ = """What a transformer publishes of one frame: poses [TagPose], how many were held
+back unconfirmed, [Problem], and the covariance of each pose: planar (9: x, y, yaw) and full (36)."""
 
 
 class FrameTransformer(object):
-    """One camera's decoded frames, in the order they come, → the tag poses its transformer publishes.
-    `geometry` may be replaced between frames (a new calibration); ParameterError or ValueError for
-    unusable parameters."""
+    """One camera's decoded frames, in the order they come, → the tag poses its transformer publishes,
+    with the covariance its corner noise (measured over the frames, CornerNoise) gives. `geometry` may
+    be replaced between frames (a new calibration); ParameterError or ValueError for unusable parameters."""
 
     def __init__(self, params, geometry):
         self.geometry = geometry
@@ -65,11 +71,15 @@ class FrameTransformer(object):
         self.dictionary_size = aruco.dictionary_size(aruco.get_dictionary(params['dictionary']))
         self.tag_size = (params['marker_size'], params['size_tolerance'])
         self.confirmation = IdConfirmation.from_params(params)
+        self.noise = CornerNoise.from_params(params)
 
     def poses(self, frame, image_size):
-        """(poses to publish, how many were held back unconfirmed, [Problem]) of a PositionsFrame from
-        an image of `image_size` (width, height)."""
-        poses, problems = frame_poses(frame, self.geometry.camera, self.dictionary_size, image_size,
+        """FramePoses of a PositionsFrame from an image of `image_size` (width, height)."""
+        geometry = self.geometry     # one calibration for the whole frame, whatever replaces it meanwhile
+        poses, problems = frame_poses(frame, geometry.camera, self.dictionary_size, image_size,
                                       self.yaw_estimate, self.tag_size)
+        # The markers that became poses: their IDs are unique in the frame.
+        self.noise.add(frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])
         confirmed, unconfirmed = self.confirmation.plausible(poses, frame.secs + frame.nsecs / 1e9)
-        return confirmed, len(poses) - len(confirmed), problems + unconfirmed
+        planar, covariance = geometry.covariances(self.noise.sigma)
+        return FramePoses(confirmed, len(poses) - len(confirmed), problems + unconfirmed, planar, covariance)

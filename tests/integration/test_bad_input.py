@@ -55,10 +55,10 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((-0.039203, 0.004938), abs=1e-6)
     assert odom.header.frame_id == 'odom' and odom.child_frame_id == 'base_link_7'
     # The camera's own precision: at 2 mm/px, top_edge yaw, the corner noise measured from its one marker
-    # (whole-pixel corners) after the prior.
+    # (whole-pixel corners).
     from tycho_transformer.transform import Calibration, CornerNoise, measurement_covariance, pose_covariance
     noise = CornerNoise(subpixel=False)
-    noise.add(np.reshape(EXAMPLE_MESSAGE[1:], (1, 4, 2)))
+    noise.add(now.to_sec(), np.reshape(EXAMPLE_MESSAGE[1:], (1, 4, 2)))
     expected = pose_covariance(measurement_covariance(Calibration(-800.0, 600.0, 0.1, 0.002), 0.04, 'top_edge',
                                                       noise.sigma))
     assert list(odom.pose.covariance) == pytest.approx(list(expected), rel=1e-12)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tycho_common.positions import decode_positions
-from tycho_transformer.transform import (CORNER_SIGMA, NOISE_FLOOR, NOISE_WINDOW, WHOLE_PIXEL_VARIANCE, Calibration,
+from tycho_transformer.transform import (CORNER_SIGMA, NOISE_FLOOR, NOISE_SECONDS, WHOLE_PIXEL_VARIANCE, Calibration,
                                          CalibrationError, CameraGeometry, CornerNoise, arena_from_pixels,
                                          calibration_from_values, corner_variances, frame_poses,
                                          measurement_covariance, tag_poses)
@@ -116,26 +116,41 @@ def test_corner_variances_measure_the_corners_spread_about_a_square():
     assert corner_variances(np.zeros((0, 4, 2))).shape == (0,)
 
 
-def test_corner_noise_is_measured_from_the_markers_or_fixed():
+def test_corner_noise_is_measured_over_the_last_second_of_frames_or_fixed():
     rng = np.random.default_rng(4)
     measured = CornerNoise()
     assert measured.sigma == pytest.approx(CORNER_SIGMA)
-    for _ in range(3 * NOISE_WINDOW // 10):      # frames of 10 markers with corners of 0.3 px
-        markers = squares(rng, 10)
-        measured.add(markers + rng.normal(0.0, 0.3, markers.shape))
-    assert measured.sigma == pytest.approx(0.3, rel=0.08)
-    before = measured.variance
-    wild = squares(rng, 1)
-    wild[0, 0] += (50.0, 0.0)                      # a bad quad, not noise: it counts as NOISE_CLIP × at most
-    measured.add(wild)
-    assert measured.variance < before * 1.04
-    measured.add(np.zeros((0, 4, 2)))
-    clean = CornerNoise()
-    for _ in range(300):
-        clean.add(squares(rng, 10))
+
+    def frames(noise, sigma, start, count, markers=10):
+        for k in range(count):
+            corners = squares(rng, markers)
+            noise.add(start + k / 15.0, corners + rng.normal(0.0, sigma, corners.shape))
+    frames(measured, 0.3, 100.0, 30)
+    assert measured.sigma == pytest.approx(0.3, rel=0.1)
+    assert len(measured.frames) == 15 and measured.frames[0][0] > measured.frames[-1][0] - NOISE_SECONDS
+    frames(measured, 0.1, 102.0, 15)             # a second later, only the new frames count
+    assert measured.sigma == pytest.approx(0.1, rel=0.1)
+    wild = squares(rng, 3)
+    wild[:, 0] += (50.0, 0.0)                      # bad quads, not noise: the median does not move
+    measured.add(103.0, wild)
+    assert measured.sigma == pytest.approx(0.1, rel=0.12)
+    measured.add(103.1, np.zeros((0, 4, 2)))       # a frame without markers
+    frames(measured, 0.2, 10.0, 2)                 # the clock went back (a bag played again): starts over
+    assert len(measured.frames) == 2 and measured.frames[0][0] == 10.0
+    # It states what the last second of frames shows, whatever came before: a run transformed again from
+    # a later start states the same once a second of its frames has passed.
+    recorded = [(20.0 + k / 15.0, squares(rng, 6) + rng.normal(0.0, 0.2, (6, 4, 2))) for k in range(45)]
+    live, again = CornerNoise(), CornerNoise()
+    for stamp, corners in recorded:
+        live.add(stamp, corners)
+    for stamp, corners in recorded[20:]:
+        again.add(stamp, corners)
+    assert again.variance == live.variance
+    clean = CornerNoise(subpixel=False)
+    frames(clean, 0.0, 0.0, 5)
     assert clean.sigma == pytest.approx(NOISE_FLOOR)             # noiseless corners never claim less
     fixed = CornerNoise(0.2, subpixel=False)
-    fixed.add(squares(rng, 10) + rng.normal(0.0, 2.0, (10, 4, 2)))
+    frames(fixed, 2.0, 0.0, 5)
     assert fixed.variance == pytest.approx(0.2 ** 2 + WHOLE_PIXEL_VARIANCE)
     assert CornerNoise.from_params({'corner_sigma': 0.0, 'subpixel_corners': True}).fixed is False
     assert CornerNoise.from_params({'corner_sigma': 0.2, 'subpixel_corners': True}).sigma == pytest.approx(0.2)

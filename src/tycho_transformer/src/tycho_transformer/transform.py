@@ -41,10 +41,11 @@ class Calibration(collections.namedtuple('Calibration', 'x_offset y_offset angul
 
 CALIBRATION_KEYS = Calibration._fields
 
-CORNER_SIGMA = 0.15   # px: the corner noise a camera is assumed to have until its markers have shown theirs
-NOISE_WINDOW = 500    # markers: the corner noise is measured over about the last this many
+CORNER_SIGMA = 0.15   # px: the corner noise stated while a camera's markers have not shown theirs
+NOISE_SECONDS = 1.0   # s of frames (by their stamps) over which the corner noise is measured
 NOISE_FLOOR = 0.05    # px: never stated better than this (noiseless synthetic images would claim ~0)
-NOISE_CLIP = 16.0     # a marker counts for at most this many times the current variance (a bad quad is not noise)
+#: The median of σ²·χ²₄/4, what corner_variances gives for Gaussian corner errors of σ px, is this × σ².
+MEDIAN_OF_VARIANCES = 0.8392
 WHOLE_PIXEL_VARIANCE = 1.0 / 12.0   # px²: rounding a corner to whole pixels
 #: A square's corners in cyclic order as complex numbers; turning it by 90° (× 1j) moves each to the next.
 _SQUARE = np.array([-1 - 1j, 1 - 1j, 1 + 1j, -1 + 1j])
@@ -96,15 +97,19 @@ def corner_variances(corners):
 
 class CornerNoise(object):
     """The standard deviation (px) of one camera's corners, which its covariances state: fixed
-    (`fixed` px, whole-pixel corners adding their rounding), or measured from its markers' shapes
-    (corner_variances, averaged over about the last NOISE_WINDOW markers, from CORNER_SIGMA at the
-    start). Measured, a camera whose markers are smaller, blurred or noisier says so, and a fusion
-    weighs it accordingly; rounding to whole pixels is in what is measured."""
+    (`fixed` px, whole-pixel corners adding their rounding), or measured from its markers' shapes:
+    the median of corner_variances over the markers of the last NOISE_SECONDS s of frames (by their
+    stamps; a bad quad does not move a median), CORNER_SIGMA while there are none. So a camera whose
+    markers are smaller, blurred or noisier says so, rounding to whole pixels is in what is measured,
+    and a recorded experiment transformed again gets the covariances its live run got once a second
+    of its frames has passed."""
 
     def __init__(self, fixed=None, subpixel=True):
-        rounding = 0.0 if subpixel else WHOLE_PIXEL_VARIANCE
+        self.rounding = 0.0 if subpixel else WHOLE_PIXEL_VARIANCE
         self.fixed = fixed is not None
-        self.variance = (fixed ** 2 + rounding) if self.fixed else max(CORNER_SIGMA ** 2 + rounding, NOISE_FLOOR ** 2)
+        self.prior = (fixed ** 2 + self.rounding) if self.fixed else CORNER_SIGMA ** 2 + self.rounding
+        self.frames = collections.deque()     # (stamp s, corner variances of its markers)
+        self.variance = self.prior
 
     @classmethod
     def from_params(cls, params):
@@ -115,13 +120,19 @@ class CornerNoise(object):
     def sigma(self):
         return math.sqrt(self.variance)
 
-    def add(self, corners):
-        """Takes the pixel corners (n, 4, 2) of the markers of one frame that became poses."""
-        if self.fixed or not len(corners):
+    def add(self, stamp, corners):
+        """Takes the pixel corners (n, 4, 2) of the markers that became poses in the frame of `stamp`
+        (s); a stamp more than NOISE_SECONDS before the last (a bag played again) starts over."""
+        if self.fixed:
             return
-        variances = np.minimum(corner_variances(corners), NOISE_CLIP * self.variance)
-        kept = (1.0 - 1.0 / NOISE_WINDOW) ** len(variances)
-        self.variance = max(kept * self.variance + (1.0 - kept) * float(np.mean(variances)), NOISE_FLOOR ** 2)
+        if self.frames and stamp < self.frames[-1][0] - NOISE_SECONDS:
+            self.frames.clear()
+        self.frames.append((stamp, corner_variances(corners)))
+        while self.frames[0][0] <= stamp - NOISE_SECONDS:
+            self.frames.popleft()
+        variances = np.concatenate([v for _, v in self.frames])
+        self.variance = (max(float(np.median(variances)) / MEDIAN_OF_VARIANCES, NOISE_FLOOR ** 2)
+                         if len(variances) else self.prior)
 
 
 class CameraGeometry(object):

@@ -12,7 +12,7 @@ from tycho_common.params import Param, non_negative, one_of
 from tycho_transformer.calibration import camera_of
 from tycho_transformer.camera import IMAGE_SIZE_PARAMS
 from tycho_transformer.confirmation import CONFIRMATION_PARAMS, IdConfirmation
-from tycho_transformer.transform import (NOISE_WINDOW, SUBPIXEL_CORNERS_PARAM, YAW_ESTIMATES, CameraGeometry,
+from tycho_transformer.transform import (NOISE_SECONDS, SUBPIXEL_CORNERS_PARAM, YAW_ESTIMATES, CameraGeometry,
                                          CornerNoise, frame_poses)
 
 TRANSFORMER_PARAMS = (
@@ -29,8 +29,8 @@ TRANSFORMER_PARAMS = (
           'the same direction from all four edges, half the noise', one_of(*YAW_ESTIMATES)),
     SUBPIXEL_CORNERS_PARAM,
     Param('corner_sigma', 0.0, float, 'px, standard deviation of a corner, from which the published covariances '
-          'follow with the calibration; 0: measured from the markers\' shapes over the last ~%d markers (whole-pixel '
-          'corners add their rounding to a fixed one)' % NOISE_WINDOW, non_negative),
+          'follow with the calibration; 0: measured from the markers\' shapes over the last %g s of frames '
+          '(whole-pixel corners add their rounding to a fixed one)' % NOISE_SECONDS, non_negative),
 ) + CONFIRMATION_PARAMS + IMAGE_SIZE_PARAMS + STAMP_PARAMS + DIAGNOSTIC_PARAMS
 #: The transformer's parameters that re-processing takes from its launch file (the rest are defaults).
 PROCESSING_PARAMS = ('use_camera_pose', 'tag_height', 'yaw_estimate', 'subpixel_corners', 'corner_sigma',
@@ -79,7 +79,7 @@ class FrameTransformer(object):
         poses, problems = frame_poses(frame, geometry.camera, self.dictionary_size, image_size,
                                       self.yaw_estimate, self.tag_size)
         # The markers that became poses: their IDs are unique in the frame.
-        self.noise.add(frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])
+        self.noise.add(frame.secs + frame.nsecs / 1e9, frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])
         confirmed, unconfirmed = self.confirmation.plausible(poses, frame.secs + frame.nsecs / 1e9)
         planar, covariance = geometry.covariances(self.noise.sigma)
         return FramePoses(confirmed, len(poses) - len(confirmed), problems + unconfirmed, planar, covariance)

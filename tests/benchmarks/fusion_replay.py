@@ -130,8 +130,8 @@ def score(fused, truth):
         if not len(values):
             continue
         position, yaw = values[:, 0] * 1e3, np.degrees(values[:, 1])
-        print('  %-18s %6d outputs: position RMSE %.2f mm, p95 %.2f mm, max %.2f mm, %.2f %% above %g mm; '
-              'yaw RMSE %.2f°' % (key, len(values), math.sqrt(np.mean(position ** 2)), np.percentile(position, 95),
+        print('  %-18s %6d outputs: position RMSE %.3f mm, p95 %.2f mm, max %.2f mm, %.2f %% above %g mm; '
+              'yaw RMSE %.3f°' % (key, len(values), math.sqrt(np.mean(position ** 2)), np.percentile(position, 95),
                                    position.max(), 100.0 * np.mean(position > FAR * 1e3), FAR * 1e3,
                                    math.sqrt(np.mean(yaw ** 2))))
 

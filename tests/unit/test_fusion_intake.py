@@ -113,7 +113,20 @@ def test_frames_of_synchronised_cameras_are_fused_when_the_last_of_their_stamp_i
     assert [r for _, _, r in released[:5]] == [[]] * 5
     assert released[5][2] == [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)]
     assert [r for _, _, r in released[6:]] == [[], [], [(0, 2), (1, 2), (2, 2)], [], [], [(0, 3), (1, 3), (2, 3)]]
-    assert waiting.take_all() == []
+    assert waiting.take_due(10.0 + 4 * period) == []
+    # A tick between two cameras' frames of one time leaves them waiting for the last: the tag's pose at
+    # that time is published with every camera that saw it.
+    stamp = 10.0 + 4 * period
+    assert waiting.arrived(0, stamp, (0, 4), stamp + 0.03) == []
+    assert waiting.take_due(stamp + 0.035) == []
+    assert waiting.arrived(1, stamp, (1, 4), stamp + 0.04) == []
+    assert waiting.arrived(2, stamp, (2, 4), stamp + 0.05) == [(0, 4), (1, 4), (2, 4)]
+    # Camera 2's frame is lost: the others go at the first tick max_wait after they came.
+    stamp += period
+    waiting.arrived(0, stamp, (0, 5), stamp + 0.03)
+    waiting.arrived(1, stamp, (1, 5), stamp + 0.04)
+    assert waiting.take_due(stamp + 0.03 + waiting.max_wait - 0.001) == []
+    assert waiting.take_due(stamp + 0.04 + waiting.max_wait) == [(0, 5), (1, 5)]
 
 
 def test_free_running_cameras_are_fused_as_their_frames_come_and_a_quiet_camera_holds_nothing_back():
@@ -122,17 +135,18 @@ def test_free_running_cameras_are_fused_as_their_frames_come_and_a_quiet_camera_
     for k in range(3):
         waiting.arrived(0, 10.0 + k * period, (0, k), 10.02 + k * period)
         waiting.arrived(1, 10.0 + (k + 0.5) * period, (1, k), 10.02 + (k + 0.5) * period)
-    waiting.take_all()
+    waiting.take_due(11.0)
     # Camera 1's next frame is due half a period after camera 0's: camera 0's is complete at once.
     assert waiting.arrived(0, 10.0 + 3 * period, (0, 3), 10.02 + 3 * period) == [(0, 3)]
     assert waiting.arrived(1, 10.0 + 3.5 * period, (1, 3), 10.02 + 3.5 * period) == [(1, 3)]
     # Camera 1 stops: camera 0 waits for it (its next frame would be earlier than camera 0's at 5 and 6)...
     assert waiting.arrived(0, 10.0 + 4 * period, (0, 4), 10.02 + 4 * period) == [(0, 4)]
     assert waiting.arrived(0, 10.0 + 5 * period, (0, 5), 10.02 + 5 * period) == []
-    # ... until the tick takes it, and after live_for camera 0 is on its own again.
-    assert waiting.take_all() == [(0, 5)]
+    # ... until a tick max_wait after it came takes it, and after live_for camera 0 is on its own again.
+    came = 10.02 + 5 * period
+    assert waiting.take_due(came + 0.05) == [] and waiting.take_due(came + waiting.max_wait) == [(0, 5)]
     late = 10.0 + 3.5 * period + 0.6
     assert waiting.arrived(0, late, (0, 'late'), late + 0.02) == [(0, 'late')]
     waiting.reset()
     assert waiting.arrived(0, late + period, (0, 'again'), late + period + 0.02) == []
-    assert waiting.take_all() == [(0, 'again')]
+    assert waiting.take_due(late + period + 0.02 + waiting.max_wait) == [(0, 'again')]

@@ -95,18 +95,21 @@ class WaitingFrames(object):
     stamped about s + its period; a frame stamped t is complete once every camera that delivered a
     frame in the last `live_for` seconds has its next frame due later than t (by a quarter period at
     least: frames of one trigger, or nearly, are fused together). Synchronised cameras then fuse a
-    stamp as soon as its last frame is in; the tick takes whatever still waits (a lost frame, a
-    camera gone quiet)."""
+    stamp as soon as its last frame is in. A tick takes what is complete by then and what has waited
+    `max_wait` s (a lost frame, a camera gone quiet), not a frame whose other cameras' frames of
+    its time are still on their way: fused without them, a tag's pose at that time would be published
+    without the cameras that come later, and their frames of the same time could not change it."""
 
     STEPS = 8          # stamp steps each camera's period is the median of
     SAME_TIME = 0.25   # of a period: a later frame this close counts as simultaneous
 
-    def __init__(self, sensor_count, live_for=0.5, capacity=200):
+    def __init__(self, sensor_count, live_for=0.5, capacity=200, max_wait=0.1):
         self.live_for, self.capacity, self.sensor_count = live_for, capacity, sensor_count
+        self.max_wait = max_wait
         self.reset()
 
     def reset(self):
-        self.waiting = collections.deque(maxlen=self.capacity)    # (stamp s, frame)
+        self.waiting = collections.deque(maxlen=self.capacity)    # (stamp s, arrival s, frame)
         self.latest = np.full(self.sensor_count, -np.inf)          # newest stamp of each camera
         self.arrival = np.full(self.sensor_count, -np.inf)         # when it came (the node's clock)
         self.steps = [collections.deque(maxlen=self.STEPS) for _ in range(self.sensor_count)]
@@ -114,26 +117,28 @@ class WaitingFrames(object):
 
     def arrived(self, sensor, stamp, frame, now):
         """[frames complete now, oldest first] after `frame`, stamped `stamp` (s), came from `sensor` at `now`."""
-        self.waiting.append((stamp, frame))
+        self.waiting.append((stamp, now, frame))
         if stamp > self.latest[sensor]:
             if np.isfinite(self.latest[sensor]):
                 self.steps[sensor].append(stamp - self.latest[sensor])
                 self.period[sensor] = statistics.median(self.steps[sensor])
             self.latest[sensor] = stamp
         self.arrival[sensor] = now
-        horizon = self.horizon(now)
-        complete = [f for t, f in self.waiting if t < horizon]
-        if complete:
-            later = [(t, f) for t, f in self.waiting if t >= horizon]
-            self.waiting.clear()
-            self.waiting.extend(later)
-        return complete
+        return self._take(self.horizon(now), -np.inf)
 
-    def take_all(self):
-        """Every waiting frame, oldest arrival first (the tick's)."""
-        frames = [f for _, f in self.waiting]
+    def take_due(self, now):
+        """[frames complete at `now` or waiting since max_wait s, oldest arrival first] (the tick's)."""
+        return self._take(self.horizon(now), now - self.max_wait)
+
+    def _take(self, horizon, arrived_by):
+        due = [(t < horizon or a <= arrived_by) for t, a, _ in self.waiting]
+        if not any(due):
+            return []
+        taken = [f for (_, _, f), d in zip(self.waiting, due) if d]
+        later = [w for w, d in zip(self.waiting, due) if not d]
         self.waiting.clear()
-        return frames
+        self.waiting.extend(later)
+        return taken
 
     def horizon(self, now):
         """Frames stamped before this time (s) are complete; -inf while a live camera's period is unknown."""

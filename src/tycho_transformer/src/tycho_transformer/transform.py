@@ -105,9 +105,9 @@ class CornerNoise(object):
     of its frames has passed."""
 
     def __init__(self, fixed=None, subpixel=True):
-        self.rounding = 0.0 if subpixel else WHOLE_PIXEL_VARIANCE
+        rounding = 0.0 if subpixel else WHOLE_PIXEL_VARIANCE
         self.fixed = fixed is not None
-        self.prior = (fixed ** 2 + self.rounding) if self.fixed else CORNER_SIGMA ** 2 + self.rounding
+        self.prior = (fixed if self.fixed else CORNER_SIGMA) ** 2 + rounding
         self.frames = collections.deque()     # (stamp s, corner variances of its markers)
         self.variance = self.prior
 

@@ -78,8 +78,9 @@ class FrameTransformer(object):
         geometry = self.geometry     # one calibration for the whole frame, whatever replaces it meanwhile
         poses, problems = frame_poses(frame, geometry.camera, self.dictionary_size, image_size,
                                       self.yaw_estimate, self.tag_size)
+        stamp = frame.secs + frame.nsecs / 1e9
         # The markers that became poses: their IDs are unique in the frame.
-        self.noise.add(frame.secs + frame.nsecs / 1e9, frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])
-        confirmed, unconfirmed = self.confirmation.plausible(poses, frame.secs + frame.nsecs / 1e9)
+        self.noise.add(stamp, frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])
+        confirmed, unconfirmed = self.confirmation.plausible(poses, stamp)
         planar, covariance = geometry.covariances(self.noise.sigma)
         return FramePoses(confirmed, len(poses) - len(confirmed), problems + unconfirmed, planar, covariance)

@@ -2,6 +2,7 @@
 no camera sees; the terminal status view lists the cameras and the robots; RViz, with the shipped
 configuration under a virtual X server, shows the camera images and the robots where they are."""
 import colorsys
+import glob
 import os
 import pty
 import shutil
@@ -158,35 +159,69 @@ def scene_complete(bands, found):
     return sum(1 for height in bands if height >= 30) >= 3 and sum(count >= 20 for count in found) >= ROBOTS - 1
 
 
-@pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('rviz'), reason='needs Xvfb and rviz')
-def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calibration_dir):
+def rviz_windows(display):
+    """The ids of RViz's visible windows on `display` (none: it has not started, or it died)."""
+    try:
+        return display.run('xdotool', 'search', '--onlyvisible', '--class', 'rviz').split()
+    except subprocess.CalledProcessError:      # xdotool says "none" by its exit status
+        return []
+
+
+def logs_mentioning_rviz(ros_home, since):
+    """The last lines of every log under `ros_home` written since `since` that mentions RViz."""
+    out = []
+    for path in glob.glob(os.path.join(ros_home, '**', '*.log'), recursive=True):
+        if os.path.getmtime(path) >= since:
+            with open(path, errors='replace') as stream:
+                lines = stream.readlines()
+            if any('rviz' in line for line in lines):
+                out.append('--- end of %s\n%s' % (path, ''.join(lines[-25:])))
+    return '\n'.join(out) or '(no log mentions rviz)'
+
+
+def rviz_session(ros, launch, calibration_dir, display, shot):
+    """(screenshot, bands, found, whether RViz's window was up) of one launch with RViz: screenshots
+    until RViz shows the images and every robot where the fusion last put it, or 120 s."""
     import cv2
     from nav_msgs.msg import Odometry
+    fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
+                          keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
+    launch.env['DISPLAY'] = display.name
+    try:
+        launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
+                     last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true', **SLOW)
+        fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
+        deadline, window = time.time() + 120, False
+        while True:
+            where = {j: msgs[-1] for j, msgs in enumerate(fused.snapshot().values())}
+            display.screenshot(shot)
+            image = cv2.imread(shot)
+            bands, found = rviz_scene(image, where)
+            window = window or bool(rviz_windows(display))
+            if scene_complete(bands, found) or time.time() > deadline:
+                return image, bands, found, window
+    finally:
+        fused.stop()
+        launch.env.pop('DISPLAY', None)
+        launch.stop_all()       # before the display goes
+
+
+@pytest.mark.skipif(not shutil.which('Xvfb') or not shutil.which('rviz'), reason='needs Xvfb and rviz')
+def test_rviz_shows_the_cameras_and_the_robots_where_they_are(ros, launch, calibration_dir, ros_home):
     artefacts = os.path.join(WORKSPACE, 'reports', 'test-artefacts')
     os.makedirs(artefacts, exist_ok=True)
     shot = os.path.join(artefacts, 'rviz.png')
     with VirtualDisplay() as display:
-        try:
-            fused = TopicRecorder(ros, {'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)},
-                                  keep=lambda m: (m.pose.pose.position.x, m.pose.pose.position.y))
-            launch.env['DISPLAY'] = display.name
-            launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
-                         last_tag=ROBOTS - 1, calibration_dir=calibration_dir, arena_origin=ORIGIN_ARG, rviz='true',
-                         **SLOW)
-            fused.wait_until(lambda m: all(m.values()), 120, 'fused output')
-            # Screenshots until RViz shows the images and every robot where the fusion last put it.
-            deadline = time.time() + 120
-            while True:
-                where = {j: msgs[-1] for j, msgs in enumerate(fused.snapshot().values())}
-                display.screenshot(shot)
-                image = cv2.imread(shot)
-                bands, found = rviz_scene(image, where)
-                if scene_complete(bands, found) or time.time() > deadline:
-                    break
-            fused.stop()
-        finally:
-            launch.env.pop('DISPLAY', None)
-            launch.stop_all()
+        started = time.time()
+        image, bands, found, window = rviz_session(ros, launch, calibration_dir, display, shot)
+        if not window:
+            # RViz itself never showed a window (under Xvfb's software GL it once stayed dark for 120 s on
+            # a loaded CI machine and was gone without unregistering): what it said, then once more.
+            print('RViz showed no window in 120 s; starting it again. %s' % logs_mentioning_rviz(ros_home, started))
+            started = time.time()
+            image, bands, found, window = rviz_session(ros, launch, calibration_dir, display, shot)
+        if not window:
+            print(logs_mentioning_rviz(ros_home, started))
     assert image is not None and image.shape[:2] == (1080, 1920)
     print('image bands (rows of camera image) in the left dock: %s' % bands)
     print('pixels of each robot\'s colour around its projected pose: %s (screenshot %s)' % (found, shot))

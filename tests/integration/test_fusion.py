@@ -22,7 +22,7 @@ SIM_TIME = {'rectified': {'use_sim_time': 'true', 'real_time_factor': 1.0},
 # each camera's corners scatter ~8 times more (0.10 px instead of 0.012, median).
 # FAR: no output of a robot a camera sees is farther than this from it (m); RMSE, P95 (m), YAW (deg).
 BOUNDS = {'rectified': dict(FAR=3e-3, RMSE=0.3e-3, P95=0.45e-3, YAW=0.3),
-          'raw': dict(FAR=4e-3, RMSE=0.7e-3, P95=1.0e-3, YAW=0.5)}
+          'raw': dict(FAR=3e-3, RMSE=0.7e-3, P95=1.0e-3, YAW=0.5)}
 
 
 def record_run(ros, launch, calibration_dir, until, **args):

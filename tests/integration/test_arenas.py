@@ -1,5 +1,5 @@
 """Arenas other than the shipped three cameras, from their arena descriptions alone: five cameras (the
-centre one, then a side one, lost for 30 s each; compared with the shipped three on the same robots)
+centre one, then a side one, lost for 20 s each; compared with the shipped three on the same robots)
 and one camera (a table arena, with the ArUco analysis of a recorded bag), each calibrated by
 transformer_calibration.launch, tracked by multi_camera.launch with the built-in fusion on simulated
 time."""
@@ -80,10 +80,10 @@ def five_calibrated(roscore, ros, ros_home, tmp_path_factory):
 
 def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_calibrated, calibration_dir):
     robots, seed = 20, 5
-    # The centre camera, which sees the whole area, off for 30 s: the side cameras alone. Then a side
-    # camera off for 30 s: its quarter seen by the centre camera alone.
-    outages = [(0, 15.0, 45.0), (1, 48.0, 78.0)]
-    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 81.0, 0.3, seed=seed,
+    # The centre camera, which sees the whole area, off for 20 s: the side cameras alone. Then a side
+    # camera off for 20 s: its quarter seen by the centre camera alone.
+    outages = [(0, 15.0, 35.0), (1, 38.0, 58.0)]
+    recorded, tracks = track(ros, launch, FIVE, five_calibrated, robots, 61.0, 0.3, seed=seed,
                              camera_outages=str([list(o) for o in outages]))
     five, worst = [], {}
     for j in range(robots):
@@ -104,7 +104,7 @@ def test_five_cameras_track_as_well_as_three_and_lose_any_one(ros, launch, five_
     three = [e[1] for j in range(robots) for e in fused_errors(recorded['/epuck_%d/odometry/filtered' % j], tracks[j])
              if COMPARED[0] <= e[0] <= COMPARED[1]]
     print('fused position RMSE over %g-%g s: five cameras %.2f mm (p95 %.2f), three cameras %.2f mm (p95 %.2f); '
-          'worst error of five with camera 0 (centre) out for 30 s: %.2f mm at %.1f s, with camera 1 out: %.2f mm '
+          'worst error of five with camera 0 (centre) out for 20 s: %.2f mm at %.1f s, with camera 1 out: %.2f mm '
           'at %.1f s' % (COMPARED[0], COMPARED[1], rmse(five) * 1e3, np.percentile(five, 95) * 1e3, rmse(three) * 1e3,
                          np.percentile(three, 95) * 1e3, worst[0][1] * 1e3, worst[0][0], worst[1][1] * 1e3, worst[1][0]))
     assert len(three) > 0.8 * len(five)

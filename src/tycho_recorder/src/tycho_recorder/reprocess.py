@@ -271,13 +271,13 @@ def calibrations_of(camera, directory, use_camera_pose, bag_path):
     return camera.calibrations
 
 
-Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken stamps counts ids poses geometry '
-                                     'covariances calibrations image_size problems tracked')
+Transformed = collections.namedtuple('Transformed', 'name frames arrivals taken stamps counts ids poses covariances '
+                                     'calibrations image_size problems tracked')
 Transformed.__doc__ = """One camera's frames transformed, those with poses in arrival order: frames
 (recorded), arrivals (k,) s, taken (k,) the recorded tick that took each (-1: not recorded), stamps
 (k, 2) secs and nsecs, counts (k,) poses each, ids and poses (n,) and (n, 3) x, y, yaw of them all,
-geometry (k,) which calibration made them, covariances (k, 9) the planar covariance of each frame's
-poses; calibrations [(time, Calibration, CameraGeometry)];
+covariances (k, 9) the planar covariance of each frame's poses; calibrations [(time, Calibration,
+CameraGeometry)];
 image_size; problems {kind: (count, an example)}; tracked (re-tracked: the tracker's outputs for the
 new bag, retracked_frames)."""
 
@@ -317,16 +317,15 @@ def transform_camera(camera, calibrations, params, tracked=(), problems=None):
             _count(problems, *problem)
         if done.poses:
             rows.append((camera.arrivals.get(frame.stamp_ns, frame.received + delay), decoded.secs, decoded.nsecs,
-                         which, done.poses, camera.taken.get(frame.stamp_ns, -1), done.planar))
+                         done.poses, camera.taken.get(frame.stamp_ns, -1), done.planar))
     rows.sort(key=lambda row: row[0])
     return Transformed(camera.name, len(camera.frames), np.array([r[0] for r in rows]),
-                       np.array([r[5] for r in rows], np.int64),
+                       np.array([r[4] for r in rows], np.int64),
                        np.array([(r[1], r[2]) for r in rows], np.int64).reshape(-1, 2),
-                       np.array([len(r[4]) for r in rows], np.int64),
-                       np.array([p.tag_id for r in rows for p in r[4]], np.int64),
-                       np.array([(p.x, p.y, p.yaw) for r in rows for p in r[4]], np.float64).reshape(-1, 3),
-                       np.array([r[3] for r in rows], np.int64),
-                       np.array([r[6] for r in rows], np.float64).reshape(-1, 9), geometries, image_size, problems,
+                       np.array([len(r[3]) for r in rows], np.int64),
+                       np.array([p.tag_id for r in rows for p in r[3]], np.int64),
+                       np.array([(p.x, p.y, p.yaw) for r in rows for p in r[3]], np.float64).reshape(-1, 3),
+                       np.array([r[5] for r in rows], np.float64).reshape(-1, 9), geometries, image_size, problems,
                        list(tracked))
 
 

@@ -11,11 +11,11 @@ from tycho_common.images import GreyFrame
 from tycho_tracker.edges import corners_from_edges, read_boxes
 
 
-def rotated_marker(angle_deg, side=18.0, centre=(60.3, 50.7), supersample=16):
+def rotated_marker(angle_deg, side=18.0, centre=(60.3, 50.7), supersample=16, width=120, height=100):
     """A white image with a marker of `side` px turned by `angle_deg`, area-sampled, and its true
     corners (pixel centres at integers)."""
     bitmap = aruco.marker_image(aruco.get_dictionary('DICT_4X4_50'), 5, 6 * 20)
-    size = (120 * supersample, 100 * supersample)
+    size = (width * supersample, height * supersample)
     a = np.radians(angle_deg)
     rotation = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
     half = side / 2
@@ -24,7 +24,7 @@ def rotated_marker(angle_deg, side=18.0, centre=(60.3, 50.7), supersample=16):
     target = ((corners[:3] + 0.5) * supersample - 0.5).astype(np.float32)
     big = cv2.warpAffine(bitmap, cv2.getAffineTransform(source, target), size, flags=cv2.INTER_NEAREST,
                          borderValue=255)
-    grey = cv2.resize(big, (120, 100), interpolation=cv2.INTER_AREA)
+    grey = cv2.resize(big, (width, height), interpolation=cv2.INTER_AREA)
     return grey, corners
 
 
@@ -39,8 +39,8 @@ def test_synthetic_markers_at_every_angle():
 def test_read_boxes_hold_every_pixel_the_refinement_reads():
     # A small and a large marker: only the pixels inside read_boxes are the image's, the rest noise;
     # the refined corners are the same as on the whole image.
-    small, small_truth = rotated_marker(30, side=12.0, centre=(30.2, 40.6))
-    large, large_truth = rotated_marker(10, side=60.0, centre=(60.4, 50.2))
+    small, small_truth = rotated_marker(30, side=12.0, centre=(30.2, 40.6), width=240, height=200)
+    large, large_truth = rotated_marker(10, side=60.0, centre=(110.4, 90.2), width=240, height=200)
     grey = np.minimum(small, large)
     corners = np.stack([small_truth, large_truth]) + 0.3
     frame = GreyFrame(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), cv2.COLOR_BGR2GRAY)

@@ -3,20 +3,21 @@
 OpenCV refines each corner from a few pixels around it; on the arena's 16–20 px markers that leaves
 0.3–0.5 px of corner error, about 1° of yaw. Each edge of a marker, though, is a straight dark-to-bright
 transition many pixels long: locating it across the edge at many points and intersecting the four
-fitted lines gives corners to a few hundredths of a pixel on sharp images, a third of a pixel on
-noisy, blurred ones (measured on the simulated arena).
+fitted lines gives corners to a few hundredths of a pixel on sharp images and about a fifth of a pixel
+on noisy, blurred ones (measured on the simulated arena: docs/figures.md).
 """
 import cv2
 import numpy as np
 
-EDGE_TRIM = 0.2          # fraction of each edge left out at either end: corners blur both edges
-SAMPLE_SPACING = 0.5     # px between profiles along an edge
+EDGE_TRIM = 0.05         # fraction of each edge left out at either end, where the corner rounds it
+SAMPLE_SPACING = 1.0     # px between profiles along an edge
 PROFILE_STEP = 0.25      # px between samples across an edge
-REACH_OF_SIDE = 0.09     # half-length of a profile, as a fraction of the marker side: it stays inside
+REACH_OF_SIDE = 0.125    # half-length of a profile, as a fraction of the marker side: it stays inside
                          # the black border (1/6 of a 4×4 marker) and the tag's white margin (1/8)
 MIN_REACH = 1.0          # px
-PASSES = 2               # a blurred edge's transition is wider than a profile: the second pass, centred
-                         # on the first pass's edges, sees it whole (raw chain: corner p95 0.49 → 0.39 px)
+PASSES = 3               # a blurred edge's transition is wider than a profile: each pass, centred on
+                         # the pass before's edges, sees more of it (a truncated transition pulls the
+                         # edge towards the profile's middle)
 
 
 def _edge_lines(grey, corners, length):
@@ -29,19 +30,19 @@ def _edge_lines(grey, corners, length):
     outward = np.sign(np.einsum('nkj,nkj->nk', normal, (start + end) / 2 - corners.mean(axis=1)[:, None]))
     normal *= np.where(outward == 0, 1.0, outward)[..., None]
 
-    side = float(length.mean())
-    reach = max(MIN_REACH, REACH_OF_SIDE * side)
-    across = np.arange(-reach, reach + 1e-9, PROFILE_STEP, dtype=np.float32)
-    count = max(4, int(np.ceil(side * (1 - 2 * EDGE_TRIM) / SAMPLE_SPACING)))
+    # Each marker's profiles reach as far as its own side allows; all have the same number of samples.
+    reach = np.maximum(MIN_REACH, REACH_OF_SIDE * length.mean(axis=1))                       # n
+    samples = int(np.ceil(2 * reach.max() / PROFILE_STEP)) + 1
+    across = (reach[:, None] * np.linspace(-1.0, 1.0, samples)).astype(np.float32)          # n, k
+    count = max(4, int(np.ceil(float(length.mean()) * (1 - 2 * EDGE_TRIM) / SAMPLE_SPACING)))
     fractions = np.linspace(EDGE_TRIM, 1 - EDGE_TRIM, count)
     feet = start[:, :, None] + along[:, :, None] * fractions[None, None, :, None]          # n, 4, m, 2
     # Sample positions (n·4·m, k) per axis, in float32 as remap takes them.
-    xs = feet[..., 0].astype(np.float32).reshape(-1, 1) + np.repeat(normal[..., 0].astype(np.float32), count
-                                                                    ).reshape(-1, 1) * across
-    ys = feet[..., 1].astype(np.float32).reshape(-1, 1) + np.repeat(normal[..., 1].astype(np.float32), count
-                                                                    ).reshape(-1, 1) * across
+    reach_out = normal[:, :, None, None, :].astype(np.float32) * across[:, None, None, :, None]  # n, 4, 1, k, 2
+    positions = (feet[:, :, :, None, :].astype(np.float32) + reach_out).reshape(-1, samples, 2)
+    xs, ys = (np.ascontiguousarray(positions[..., axis]) for axis in (0, 1))
     profiles = cv2.remap(grey, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
-    steps = (profiles[:, 1:] - profiles[:, :-1]).reshape(feet.shape[:3] + (len(across) - 1,))  # n, 4, m, k-1
+    steps = (profiles[:, 1:] - profiles[:, :-1]).reshape(feet.shape[:3] + (samples - 1,))    # n, 4, m, k-1
     # Dark border inside, bright margin outside; an inverted marker has the opposite polarity. (The
     # steps of a profile add up to its last sample less its first.)
     rise = (profiles[:, -1] - profiles[:, 0]).reshape(feet.shape[:3])
@@ -49,8 +50,8 @@ def _edge_lines(grey, corners, length):
     weights = steps * polarity[..., None, None].astype(np.float32)
     np.maximum(weights, 0, out=weights)
     mass = weights.sum(axis=-1).astype(np.float64)                                          # n, 4, m
-    middles = (across[:-1] + across[1:]) / 2
-    offset = (weights @ middles) / np.maximum(mass, 1e-12)
+    middles = (across[:, :-1] + across[:, 1:]) / 2                                          # n, k-1
+    offset = np.einsum('nemk,nk->nem', weights, middles) / np.maximum(mass, 1e-12)
     points = feet + normal[:, :, None] * offset[..., None]
 
     # Weighted total least squares line through each edge's points.

@@ -62,8 +62,9 @@ def calibrate(seed, realism, settings, max_frames):
               % (camera.name, frame, residual * 1e3, problem.text if problem else 'accepted'))
         if fit is not None:
             rotation_error = math.degrees(math.acos(min(1.0, (np.trace(fit.model.rotation @ truth.rotation.T) - 1) / 2)))
-            print('  pose: %s\n  against the truth: optical centre %.2f mm off, orientation %.4f° off'
-                  % (pose_summary(fit), np.linalg.norm(fit.model.centre - truth.centre) * 1e3, rotation_error))
+            off = (fit.model.centre - truth.centre) * 1e3
+            print('  pose: %s\n  against the truth: optical centre %.2f mm off (%+.2f, %+.2f, %+.2f), orientation %.4f° off'
+                  % (pose_summary(fit), np.linalg.norm(off), off[0], off[1], off[2], rotation_error))
         results[camera.name] = (similarity, fit.model if fit is not None and problem is None else None)
     return results
 

@@ -91,6 +91,18 @@ class RegionSearch(object):
                 boxes.append((tag, box))
         return band, windows, boxes
 
+    def predicted(self, t, found):
+        """(ids (m,), corners (m, 4, 2)) of the tags seen in the last `lost_after` s but not among
+        `found` (ids of this frame), where their last corners moved by their speed put them at `t`,
+        wholly inside the image."""
+        width, height = self.size
+        missed = [tag for tag, state in sorted(self.tags.items())
+                  if tag not in set(found.tolist()) and 0 <= t - state[0] <= self.lost_after]
+        quads = np.array([self.tags[tag][1] + np.multiply(self.tags[tag][2], t - self.tags[tag][0])
+                          for tag in missed], np.float64).reshape(-1, 4, 2)
+        inside_image = ((quads >= 0) & (quads <= (width - 1, height - 1))).all(axis=(1, 2))
+        return np.array(missed, np.int64)[inside_image], quads[inside_image]
+
     def update(self, t, ids, corners):
         """What the frame taken at `t` showed: ids (n,), corners (n, 4, 2) in image pixels."""
         self.frame += 1

@@ -8,6 +8,7 @@ from tycho_common import aruco
 from tycho_common.images import GreyFrame
 from tycho_tracker.edges import corners_from_edges, read_boxes
 from tycho_common.positions import corners_message, positions_message
+from tycho_tracker.patterns import MarkerPatterns
 from tycho_tracker.regions import ALL, FIRST, OTHERS, RegionSearch, detect_in_box, detect_in_regions
 
 
@@ -38,6 +39,10 @@ TRACKER_PARAMS = (
     Param('search_bands', 8, int, 'with ~search regions: bands the image is cut into, one searched per frame, '
           'in alternate cycles with the detector\'s first thresholding window alone and with its others',
           positive),
+    Param('verify_missed', True, bool, 'with ~edge_refinement and ~search regions: a tag seen in the last 0.5 s '
+          'that detection misses is looked for where its speed puts it, its corners refined on its edges, and '
+          'kept if the image there matches its ID\'s printed pattern far better than any other (small '
+          'markers turned near 45° are found again in the frames whose bits OpenCV cannot read)'),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
@@ -83,10 +88,12 @@ class MarkerTracker(object):
 
     def __init__(self, dictionary=DEFAULTS['dictionary'], detector_overrides=None,
                  edge_refinement=DEFAULTS['edge_refinement'], search=DEFAULTS['search'],
-                 search_bands=DEFAULTS['search_bands']):
+                 search_bands=DEFAULTS['search_bands'], verify_missed=DEFAULTS['verify_missed']):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
         self.regions = RegionSearch(search_bands) if search == 'regions' else None
+        following = verify_missed and edge_refinement and self.regions is not None
+        self.patterns = MarkerPatterns(dictionary) if following else None
         if self.regions is not None:
             # The first thresholding window alone finds a tag seen in the last frame (the boxes where
             # it did not are searched again with the full detector) and, in alternate cycles with
@@ -105,7 +112,8 @@ class MarkerTracker(object):
         launch files' tracker_detector.yaml)."""
         config = dict(config)
         params = read_params(TRACKER_PARAMS, lambda name, default: config.pop(name, default))
-        return cls(params['dictionary'], config, params['edge_refinement'], params['search'], params['search_bands'])
+        return cls(params['dictionary'], config, params['edge_refinement'], params['search'], params['search_bands'],
+                   params['verify_missed'])
 
     def markers(self, image, t=0.0):
         """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the image taken at `t` (s): a grey
@@ -119,13 +127,28 @@ class MarkerTracker(object):
             grey = frame.convert([band] + [box for _, box in boxes])
             ids, corners = detect_in_regions(self.detector.detect, grey, band, boxes, self.quick,
                                              self.band_detectors[windows])
-            self.regions.update(t, ids, corners)
         if self.edge_refinement:
             refined = corners_from_edges(frame.convert(read_boxes(corners)), corners)
             if self.regions is not None:
                 refined = self._detected_again(frame, ids, corners, refined)
-            corners = refined
+            ids, corners = self._missed_found(frame, t, ids, refined)
+        if self.regions is not None:
+            self.regions.update(t, ids, corners)
         return ids, corners
+
+    def _missed_found(self, frame, t, ids, corners):
+        """`ids`, `corners` with the tags detection missed that are where they should be (verify_missed)."""
+        if self.patterns is None:
+            return ids, corners
+        missed, predicted = self.regions.predicted(t, ids)
+        if not len(missed):
+            return ids, corners
+        quads = corners_from_edges(frame.convert(read_boxes(predicted)), predicted)
+        found = self.patterns.matches(frame.convert(read_boxes(quads)), quads, missed)
+        if not found.any():
+            return ids, corners
+        return (np.concatenate([ids, missed[found]]),
+                np.concatenate([np.asarray(corners, np.float64).reshape(-1, 4, 2), quads[found]]))
 
     def _detected_again(self, frame, ids, found, refined):
         """`refined` (n, 4, 2) with each marker whose corners the edge refinement moved further than

@@ -110,7 +110,8 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
             print('  missed: %s' % '; '.join(missed[:10]))
         assert len(frames) > 30 and unmatched == 0
         assert p95(positions) <= 1.5e-3      # the camera model (the similarity: centimetres on tilted cameras)
-        # Through the Bayer mosaic and image_proc's demosaicing and resampling, corners scatter by
-        # ~0.1 px and a 2.7 px cell now and then reads wrong, even on clean images (misses print above).
-        assert math.degrees(p95(yaws)) <= 1.3
-        assert rate > (0.88 if camera.name == 'camera_2' else 0.96)
+        # Through the Bayer mosaic and image_proc's demosaicing and resampling a 2.7 px cell now and then
+        # reads wrong, even on clean images: the tracker's pattern test finds those tags (misses print
+        # above). Measured: yaw p95 0.24-0.47 deg, detection 0.999-1.000.
+        assert math.degrees(p95(yaws)) <= 0.6
+        assert rate > 0.97

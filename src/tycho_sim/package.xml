@@ -2,7 +2,7 @@
 <package format="2">
   <name>tycho_sim</name>
   <version>0.1.0</version>
-  <description>A simulated IRIDIA arena: three overhead cameras filming tagged e-pucks, with ground truth.</description>
+  <description>A simulated IRIDIA arena: the overhead cameras of an arena description filming tagged e-pucks, with ground truth.</description>
   <maintainer email="tycho@example.org">Tycho maintainers</maintainer>
   <license>MIT</license>
   <buildtool_depend>catkin</buildtool_depend>

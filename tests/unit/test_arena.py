@@ -1,5 +1,7 @@
-"""The arena description: the shipped one, file names, and every refusal naming what to change."""
+"""The arena description: the shipped one, file names, every refusal naming what to change, and no
+list of cameras anywhere else."""
 import os
+import re
 
 import pytest
 import yaml
@@ -7,6 +9,8 @@ import yaml
 from tycho_common.arena import ArenaError, arena_from_document, default_arena_file, load_arena
 from tycho_launchers.pipelines import selected_cameras
 from tycho_sim.arena import load_layout
+
+WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_the_shipped_description_is_the_report_arena():
@@ -92,3 +96,29 @@ def test_the_simulator_refuses_a_camera_it_cannot_place(tmp_path):
     path.write_text(yaml.safe_dump({'cameras': [{'name': 'real_only', 'vimba': {'ip': '10.0.0.2'}}]}))
     with pytest.raises(ArenaError, match='camera real_only has no sim block'):
         load_layout(str(path))
+
+
+# Files that name cameras, and why: the descriptions are the list; the other two are templates in the
+# original's form that the launch makes again for the arena's cameras (test_camera_pipelines: RViz's
+# image displays; test_launch_files: robot_localization's odomN inputs).
+CAMERA_LISTS = {'config/arena.yaml', 'config/arena_1.yaml', 'config/arena_5.yaml', 'config/rviz_cameras.rviz',
+                'config/ukf_tycho.yaml', 'config/ukf_tycho_absolute.yaml'}
+COUNT_OF_THREE = re.compile(r'\b(three|3) (?!or more)([a-z-]+ ){0,3}cameras\b', re.IGNORECASE)
+
+
+def test_no_list_or_count_of_cameras_outside_the_arena_descriptions():
+    source = os.path.join(WORKSPACE, 'src')
+    found = []
+    for directory, _, files in os.walk(source):
+        for name in files:
+            path = os.path.join(directory, name)
+            relative = os.path.relpath(path, os.path.join(source, 'tycho_launchers'))
+            if name.endswith('.md') or relative in CAMERA_LISTS:
+                continue
+            with open(path, 'rb') as stream:
+                text = stream.read().decode('utf-8', 'replace')
+            names = sorted(set(re.findall(r'\bcamera_\d+\b', text)))
+            if len(names) > 1:
+                found.append('%s names %s' % (path, ', '.join(names)))
+            found += ['%s: "%s"' % (path, m.group(0)) for m in COUNT_OF_THREE.finditer(text)]
+    assert not found, found

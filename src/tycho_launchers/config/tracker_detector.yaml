@@ -7,8 +7,9 @@
 #   errorCorrectionRate 0.6 → 1.0 (DICT_4X4_50 corrects one wrong bit then; at 0.6 it corrects none):
 #   the cells of a 16 px marker are 2.7 px wide, and after the Bayer mosaic, the lens and image_proc's
 #   resampling their bits often read one wrong. On the realistic chain (default preset, 20 robots, 6
-#   frames × 3 cameras) 85.0 % of the tags in view were found with 8 px per cell and no correction,
-#   98.0 % with these values, no ID misread; on images drawn rectified 99.3 % → 100 %;
+#   frames of each of the shipped arena's cameras) 85.0 % of the tags in view were found with 8 px per
+#   cell and no correction, 98.0 % with these values, no ID misread; on images drawn rectified 99.3 % →
+#   100 %;
 # - cornerRefinementWinSize 5 → 2 (and, on OpenCV ≥ 4.8, relativeCornerRefinmentWinSize 0.3 → 1.0):
 #   the sub-pixel window must stay inside the tag's 2 px white margin, else corners move by ~1 px.
 # Older OpenCV versions without relativeCornerRefinmentWinSize ignore it (with a warning).

@@ -5,7 +5,7 @@
        polygon (3 vertices at least) and writes crop_dir/camera_<i>_cropper.yaml, Esc cancels that camera
        (its file untouched). The launch ends by itself once every window is done. -->
   <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
-  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena"/>
+  <arg name="camera" default="vimba" doc="vimba: the Allied Vision cameras of the arena description; sim: the simulated arena"/>
   <arg name="ratio" default="0.8" doc="display scale of the images (0.8: 1620 × 1220 shown as 1296 × 976)"/>
   <arg name="crop_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_cropper') + '/config')"

@@ -2,11 +2,11 @@
   <!-- Tycho: the whole tracking system.
          roslaunch tycho_launchers multi_camera.launch [camera:=vimba|sim] [crop:=false]
        Per camera namespace camera_<i>: camera, optional cropper, tracker, transformer; then the fusion
-       of the three cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
+       of the arena description's cameras into /epuck_<j>/odometry/filtered and TF odom → base_link_<j>. -->
   <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
   <arg name="cameras" default="" doc="comma-separated names of the arena description's cameras whose pipelines run here (e.g. camera_0); empty: all"/>
   <arg name="only_cameras" default="false" doc="true: only the pipelines of `cameras`, for a host of its own against the main host's master (no simulator, fusion, markers, recorder or RViz here; docs/hosts.md)"/>
-  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena; video: video files or webcams (videos)"/>
+  <arg name="camera" default="vimba" doc="vimba: the Allied Vision cameras of the arena description; sim: the simulated arena; video: video files or webcams (videos)"/>
   <arg name="crop" default="false" doc="true: track only each camera's region of interest (cropper_calibration.launch makes them)"/>
   <arg name="crop_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_cropper') + '/config')"

@@ -1,5 +1,5 @@
 <launch>
-  <!-- The simulated arena in place of the three real cameras: as their drivers do, raw Bayer images
+  <!-- The simulated arena in place of the arena description's real cameras: as their drivers do, raw Bayer images
        through each camera's lens on /camera_<i>/camera/image_raw and camera_info on
        /camera_<i>/camera/camera_info (camera_source.launch runs image_proc on them), or with
        camera_output rectified, image_proc's /camera_<i>/camera/image_rect_color drawn directly;

@@ -8,7 +8,7 @@
        into calibration_dir. The launch ends by itself once all three are done (or after the
        supervisor's timeout). -->
   <arg name="arena" default="$(find tycho_launchers)/config/arena.yaml" doc="the arena description: its cameras, each with its settings (docs/arena.md)"/>
-  <arg name="camera" default="vimba" doc="vimba: the three Allied Vision cameras; sim: the simulated arena's board"/>
+  <arg name="camera" default="vimba" doc="vimba: the Allied Vision cameras of the arena description; sim: the simulated arena's board"/>
   <arg name="calibration_dir"
        default="$(eval find('tycho_sim') + '/calibration' if camera == 'sim' else find('tycho_transformer') + '/config')"
        doc="where camera_I_transformer.yaml are written: tycho_transformer/config for real cameras, tycho_sim/calibration for the simulated ones"/>

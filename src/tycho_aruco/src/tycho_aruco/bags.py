@@ -42,7 +42,7 @@ def settle_time(first_frame_ids, first_frame, detections):
 
 
 def camera_order(name):
-    """Sort key of camera names: camera_2 before camera_10."""
+    """Sort key of camera names: cam_2 before cam_10."""
     return [int(part) if part.isdigit() else part for part in re.split(r'([0-9]+)', name)]
 
 

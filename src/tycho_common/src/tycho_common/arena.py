@@ -47,7 +47,7 @@ class ArenaError(ValueError):
 
 
 def default_arena_file():
-    """tycho_launchers/config/arena.yaml, the shipped description of the three cameras."""
+    """tycho_launchers/config/arena.yaml, the shipped description (the report's arena)."""
     return os.path.join(sibling_package_dir('tycho_launchers'), 'config', 'arena.yaml')
 
 

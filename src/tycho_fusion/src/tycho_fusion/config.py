@@ -14,7 +14,7 @@ from tycho_fusion.filter import planar_part
 from tycho_fusion.intake import VIEW_MARGIN
 
 Sensor = collections.namedtuple('Sensor', 'name topic differential pose_positions')
-Sensor.__doc__ = """An odomN input: topic as configured (e.g. camera_2/odom), whether differential, and
+Sensor.__doc__ = """An odomN input: topic as configured (e.g. camera_0/odom), whether differential, and
 which of (x, y, yaw) it fuses (positions 0, 1, 2)."""
 
 FusionConfig = collections.namedtuple('FusionConfig', 'frequency world_frame base_link_prefix '
@@ -109,7 +109,7 @@ def camera_inputs(params, camera_names, topic='%s/odom'):
     """robot_localization parameters `params` with one odomK input per camera of an arena description,
     in its order: camera k's topic is `topic` % its name, and its settings (odomK_config, _differential,
     ...) are the configuration's odomK ones where it has an odomK, else odom0's. A configuration written
-    for three cameras thus serves any number: with every camera absolute, as in ukf_tycho_absolute.yaml,
+    for the shipped arena thus serves any number of cameras: with every camera absolute, as in ukf_tycho_absolute.yaml,
     each new camera is fused like the others."""
     if 'odom0' not in params:
         raise FusionConfigError('the configuration has no odom0 input to take the cameras\' settings from')

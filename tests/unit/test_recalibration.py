@@ -64,18 +64,21 @@ def test_too_few_tags_or_points_one_corner_or_disagreeing_cameras_are_refused():
 
 def test_markers_are_paired_with_the_other_cameras_poses_at_their_time():
     # Tag 3 moves along x at 0.1 m/s; camera a sees it at t = 0 and 1/15 s, camera b at the same times
-    # 1 mm off, camera c 30 ms later (interpolated).
-    def frames(offset, shift=0.0):
-        return [(t + shift, {3: (0.1 * (t + shift) + offset, 0.5)}) for t in (0.0, 1 / 15.0, 2 / 15.0)]
-    others = {'b': frames(0.001), 'c': frames(0.0, 0.03)}
-    assert list(tags_at(0.05, others['c'])) == [3] and tags_at(0.05, others['c'])[3] == pytest.approx((0.005, 0.5))
+    # 1 mm off, camera c 30 ms later (interpolated), stating 4 times b's variance.
+    def frames(offset, variance, shift=0.0):
+        return [(t + shift, {3: (0.1 * (t + shift) + offset, 0.5, variance)}) for t in (0.0, 1 / 15.0, 2 / 15.0)]
+    others = {'b': frames(0.001, 1e-6), 'c': frames(0.0, 4e-6, 0.03)}
+    assert list(tags_at(0.05, others['c'])) == [3]
+    assert tags_at(0.05, others['c'])[3] == pytest.approx((0.005, 0.5, 4e-6))
     assert tags_at(0.5, others['c']) is None and tags_at(0.0, others['c']) is None
     assert tags_at(0.03, others['c']) == others['c'][0][1]                       # a frame of that very stamp
     assert tags_at(0.05, [others['c'][0], others['c'][2]]) is None               # a frame lost in between
     own = [(1 / 15.0, {3: (100.0, 200.0), 9: (300.0, 400.0)}), (0.2, {3: (101.0, 200.0)})]
     found = control_points(own, others)
     assert found.ids.tolist() == [3]                  # tag 9: no other camera saw it; t = 0.2: past b's frames
-    assert found.points[0] == pytest.approx((0.1 / 15.0 + 0.0005, 0.5))    # the median of b and c
+    assert found.points[0] == pytest.approx((0.1 / 15.0 + 0.0008, 0.5))    # b weighs 4 times c
+    others['c'][1][1][3] = (float('nan'), 0.5, 4e-6)
+    assert control_points(own, others).ids.tolist() == []                   # a pose not finite: no point
     assert found.pixels.tolist() == [[100.0, 200.0]]
 
 

@@ -1,7 +1,8 @@
 """Recalibrating a camera from the robots, without the board: while the robots move, the tags that the
 other cameras place in the arena are ground control points for the camera's pose. Each of the camera's
 markers (its centre, in pixels of the rectified image) is paired with the other cameras' poses of that
-tag at the same time (interpolated between their frames around it; the median where several see it),
+tag at the same time (interpolated between their frames around it; where several see it, their mean
+weighted by the variance each states, which holds its calibration's uncertainty in its view too),
 and the camera's pose is fitted to those pairs by the board calibration's estimator
 (tycho_transformer.pose_fit), the points lying on the tag plane.
 
@@ -33,14 +34,16 @@ class RecalibrationError(ValueError):
 
 def control_points(own, others):
     """ControlPoints from the camera's frames `own` [(stamp, {id: centre (u, v) px})] and the other
-    cameras' {camera: [(stamp, {id: (x, y)})]} (each sorted by stamp)."""
+    cameras' {camera: [(stamp, {id: (x, y, position variance m²)})]} (each sorted by stamp)."""
     points, pixels, ids = [], [], []
     for stamp, centres in own:
         seen = [tags_at(stamp, frames) or {} for frames in others.values()]
         for j, pixel in centres.items():
-            places = [s[j] for s in seen if j in s]
-            if places and all(map(math.isfinite, pixel)) and all(math.isfinite(v) for p in places for v in p):
-                points.append(np.median(np.array(places, float), axis=0))
+            places = np.array([s[j] for s in seen if j in s], float).reshape(-1, 3)
+            if len(places) and all(map(math.isfinite, pixel)) and np.isfinite(places).all() \
+                    and (places[:, 2] > 0).all():
+                weights = 1.0 / places[:, 2]
+                points.append(weights @ places[:, :2] / weights.sum())
                 pixels.append(pixel)
                 ids.append(j)
     return ControlPoints(np.array(points, float).reshape(-1, 2), np.array(pixels, float).reshape(-1, 2),

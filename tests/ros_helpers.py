@@ -197,6 +197,17 @@ class VirtualDisplay(object):
         return False
 
 
+def tracking_topics(robots, cameras):
+    """{topic: message class} a run of the simulated arena is judged by: each robot's truth and fused
+    pose, each camera's tag poses."""
+    from nav_msgs.msg import Odometry
+    from tycho_msgs.msg import TagPoses
+    topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(robots)}
+    topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(robots)})
+    topics.update({'/%s/tag_poses' % name: TagPoses for name in cameras})
+    return topics
+
+
 def calibrated_sim_session(node_name, calibration='board', arena='', **calibration_args):
     """Context manager for the benchmarks: a private roscore with this process as node `node_name` and
     the cameras of `arena` (an arena description's path; empty: the shipped one) calibrated —

@@ -17,7 +17,7 @@ import numpy as np
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
-from ros_helpers import calibrated_sim_session  # noqa: E402
+from ros_helpers import calibrated_sim_session, tracking_topics  # noqa: E402
 
 ROBOTS = 20
 START = 5.0         # simulated s before the first outage: tracks confirmed
@@ -53,14 +53,9 @@ def main():
     cameras = camera_names(load_arena(arena))
     schedule = outage_schedule(len(cameras), args.outage, args.gap)
     until = schedule[-1][2] + args.gap
-    from nav_msgs.msg import Odometry
-    from tycho_msgs.msg import TagPoses
     with calibrated_sim_session('camera_outages', arena=arena, real_time_factor=0.5) as (rospy, launches, _, calibration):
         from tycho_common.probe import SimClock, TopicRecorder
-        topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
-        topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
-        topics.update({'/%s/tag_poses' % name: TagPoses for name in cameras})
-        recorder = TopicRecorder(rospy, topics)
+        recorder = TopicRecorder(rospy, tracking_topics(ROBOTS, cameras))
         clock = SimClock(rospy)
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', arena=arena,
                        robot_count=ROBOTS, last_tag=ROBOTS - 1, calibration_dir=calibration, use_sim_time='true',

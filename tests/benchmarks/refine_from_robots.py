@@ -22,7 +22,7 @@ import numpy as np
 
 WORKSPACE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
-from ros_helpers import calibrated_sim_session  # noqa: E402
+from ros_helpers import calibrated_sim_session, tracking_topics  # noqa: E402
 
 ROBOTS = 20
 WINDOW = 20.0       # simulated s measured before and after
@@ -61,16 +61,11 @@ def main():
     cameras = camera_names(load_arena(args.arena or None))
     arena = {'arena': os.path.abspath(args.arena)} if args.arena else {}
     factor = args.factor
-    from nav_msgs.msg import Odometry
-    from tycho_msgs.msg import TagPoses
     with calibrated_sim_session('refine_from_robots', real_time_factor=factor, **arena) as (rospy, launches, home, calibration):
         from tycho_common.probe import SimClock, TopicRecorder
         work = os.path.join(home, 'refined')
         shutil.copytree(calibration, work)
-        topics = {'/sim/epuck_%d/ground_truth' % j: Odometry for j in range(ROBOTS)}
-        topics.update({'/epuck_%d/odometry/filtered' % j: Odometry for j in range(ROBOTS)})
-        topics.update({'/%s/tag_poses' % name: TagPoses for name in cameras})
-        recorder = TopicRecorder(rospy, topics)
+        recorder = TopicRecorder(rospy, tracking_topics(ROBOTS, cameras))
         clock = SimClock(rospy)
         launches.start('tycho_launchers', 'multi_camera.launch', camera='sim', fusion='builtin', robot_count=ROBOTS,
                        last_tag=ROBOTS - 1, calibration_dir=work, use_sim_time='true', real_time_factor=factor, **arena)

@@ -96,8 +96,9 @@ class RegionSearch(object):
         `found` (ids of this frame), where their last corners moved by their speed put them at `t`,
         wholly inside the image."""
         width, height = self.size
+        found = set(found.tolist())
         missed = [tag for tag, state in sorted(self.tags.items())
-                  if tag not in set(found.tolist()) and 0 <= t - state[0] <= self.lost_after]
+                  if tag not in found and 0 <= t - state[0] <= self.lost_after]
         quads = np.array([self.tags[tag][1] + np.multiply(self.tags[tag][2], t - self.tags[tag][0])
                           for tag in missed], np.float64).reshape(-1, 4, 2)
         inside_image = ((quads >= 0) & (quads <= (width - 1, height - 1))).all(axis=(1, 2))

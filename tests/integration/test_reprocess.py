@@ -41,6 +41,13 @@ def keyed(messages, start=0):
             for tag, msgs in messages.items() for m in msgs if m.header.stamp.to_nsec() >= start}
 
 
+def within_both(live, again):
+    """`live` and `again` ({(tag, stamp ns): pose}) without the poses stamped after either's last: the
+    recording stops with frames in it whose fused poses came after the stop, which a re-fusion makes."""
+    end = min(max(k[1] for k in live), max(k[1] for k in again))
+    return ({k: v for k, v in live.items() if k[1] <= end}, {k: v for k, v in again.items() if k[1] <= end})
+
+
 def first_frame(path):
     """The stamp (ns) of the last camera's first tracker frame in the bag at `path`."""
     import rosbag
@@ -157,7 +164,7 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(l
         common = set(live) & set(again)
         assert len(common) >= 0.99 * max(len(live), len(again)), name
         assert max(max(abs(a - b) for a, b in zip(live[k], again[k])) for k in common) < 1e-9, name
-    live, again = keyed(recorded_fused, start), keyed(fused, start)
+    live, again = within_both(keyed(recorded_fused, start), keyed(fused, start))
     common = sorted(set(live) & set(again))
     assert len(common) >= 0.99 * max(len(live), len(again))
     differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])

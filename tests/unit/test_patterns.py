@@ -70,3 +70,53 @@ def test_the_centre_camera_finds_the_small_tags_it_could_not_read():
     assert found[False] < 0.9 * in_view
     assert in_view - found[True] < 0.5 * (in_view - found[False])     # 55 against 138 missed here
     assert others[True] == others[False]
+
+
+def test_a_marker_is_shifted_onto_its_pattern():
+    patterns = MarkerPatterns('DICT_4X4_50')
+    for angle, offset in ((0, (0.3, -0.25)), (30, (-0.2, 0.1)), (45, (0.15, 0.35))):
+        grey, truth = rotated_marker(angle, side=16.0)
+        grey = cv2.GaussianBlur(grey, (0, 0), 0.9)
+        start = truth + offset
+        fitted = patterns.centres_fitted(grey, start[None], [5])[0]
+        assert np.hypot(*(fitted.mean(axis=0) - truth.mean(axis=0))) < 0.02, (angle, fitted.mean(axis=0) - truth.mean(axis=0))
+        moved = fitted - start
+        assert np.abs(moved - moved[0]).max() < 1e-9          # shifted, not reshaped
+
+
+def test_a_marker_the_fit_cannot_trust_keeps_its_corners():
+    patterns = MarkerPatterns('DICT_4X4_50')
+    grey, truth = rotated_marker(20, side=16.0)
+    grey = cv2.GaussianBlur(grey, (0, 0), 0.9)
+    quads = np.stack([truth + 0.2, truth + 0.2, truth + (1.5, 0.0), np.full((4, 2), np.nan),
+                      np.repeat(truth[:1], 4, axis=0), np.linspace(truth[0], truth[2], 4)])
+    # Another ID; none; too far off; no quad; a point; a line.
+    with np.errstate(all='raise'):
+        kept = patterns.centres_fitted(grey, quads, [7, 50, 5, 5, 5, 5])
+    assert np.array_equal(kept, quads, equal_nan=True)
+    flat = np.full_like(grey, 200)
+    assert np.array_equal(patterns.centres_fitted(flat, truth[None] + 0.2, [5]), truth[None] + 0.2)
+    assert patterns.centres_fitted(grey, np.zeros((0, 4, 2)), []).shape == (0, 4, 2)
+
+
+def test_the_high_camera_finds_centres_three_times_closer():
+    with open(os.path.join(CONFIG, 'tracker_detector.yaml')) as stream:
+        config = dict(yaml.safe_load(stream), search='full')
+    arena = Arena(robot_ids=range(30), seed=2, arena_origin=DEFAULT_BOARD_POSE)    # raw Bayer, lens, default realism
+    camera = arena.cameras[2]                                                       # 15 px markers
+    rectifier = Rectifier(camera.info)
+    trackers = {fit: MarkerTracker.from_config(dict(config, fit_centres=fit)) for fit in (False, True)}
+    errors = {fit: [] for fit in trackers}
+    for _ in range(4):
+        arena.step(0.4)
+        grey = rectifier.mono(arena.renderers[2].render(arena.scene, arena.frame))
+        truth = {t.tag_id: np.asarray(t.corners[camera.name]) for t in arena.ground_truth() if camera.name in t.corners}
+        for fit, tracker in trackers.items():
+            ids, corners = tracker.markers(grey)
+            errors[fit] += [np.hypot(*(quad.mean(axis=0) - truth[i].mean(axis=0))) for i, quad in zip(ids.tolist(), corners)
+                            if i in truth]
+    rms = {fit: float(np.sqrt(np.mean(np.square(e)))) for fit, e in errors.items()}
+    print('centre error RMS: edges alone %.4f px, fitted to the pattern %.4f px (%d markers)'
+          % (rms[False], rms[True], len(errors[True])))
+    assert len(errors[True]) >= len(errors[False]) > 80
+    assert rms[True] < 0.04 and rms[True] < 0.5 * rms[False]

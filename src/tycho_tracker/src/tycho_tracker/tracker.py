@@ -43,6 +43,9 @@ TRACKER_PARAMS = (
           'that detection misses is looked for where its speed puts it, its corners refined on its edges, and '
           'kept if the image there matches its ID\'s printed pattern far better than any other (small '
           'markers turned near 45° are found again in the frames whose bits OpenCV cannot read)'),
+    Param('fit_centres', True, bool, 'with ~edge_refinement: each marker shifted until the image fits its ID\'s '
+          'printed pattern (its centre 3 times closer to the truth than the edges alone put it: the edges '
+          'of a small blurred marker lean towards its inner cells, differently for each ID)'),
     Param('opencv_threads', 1, int, 'threads OpenCV may use for detection: one keeps each camera\'s tracker '
           'to its share of the machine (three trackers share the cores)', positive),
     Param('max_cpu_share', 0.8, float, 'fraction of one core the tracker\'s processing may take, averaged per '
@@ -84,16 +87,19 @@ def window_split(parameters):
 class MarkerTracker(object):
     """Markers of one camera's grey images: detection (in the whole image, or with `search` 'regions'
     around the tags' predicted positions and one band of the image per frame: tycho_tracker.regions),
-    then (with `edge_refinement`) corners from the edges."""
+    then (with `edge_refinement`) corners from the edges, and (with `fit_centres`) each marker shifted
+    onto its printed pattern (tycho_tracker.patterns)."""
 
     def __init__(self, dictionary=DEFAULTS['dictionary'], detector_overrides=None,
                  edge_refinement=DEFAULTS['edge_refinement'], search=DEFAULTS['search'],
-                 search_bands=DEFAULTS['search_bands'], verify_missed=DEFAULTS['verify_missed']):
+                 search_bands=DEFAULTS['search_bands'], verify_missed=DEFAULTS['verify_missed'],
+                 fit_centres=DEFAULTS['fit_centres']):
         self.detector = aruco.MarkerDetector(dictionary, detector_overrides)
         self.edge_refinement = edge_refinement
         self.regions = RegionSearch(search_bands) if search == 'regions' else None
-        following = verify_missed and edge_refinement and self.regions is not None
-        self.patterns = MarkerPatterns(dictionary) if following else None
+        self.verify_missed = verify_missed and edge_refinement and self.regions is not None
+        self.fit_centres = fit_centres and edge_refinement
+        self.patterns = MarkerPatterns(dictionary) if self.verify_missed or self.fit_centres else None
         if self.regions is not None:
             # The first thresholding window alone finds a tag seen in the last frame (the boxes where
             # it did not are searched again with the full detector) and, in alternate cycles with
@@ -112,8 +118,13 @@ class MarkerTracker(object):
         launch files' tracker_detector.yaml)."""
         config = dict(config)
         params = read_params(TRACKER_PARAMS, lambda name, default: config.pop(name, default))
-        return cls(params['dictionary'], config, params['edge_refinement'], params['search'], params['search_bands'],
-                   params['verify_missed'])
+        return cls.from_params(params, config)
+
+    @classmethod
+    def from_params(cls, params, detector_overrides):
+        """A tracker of the values `params` of TRACKER_PARAMS and the detector fields `detector_overrides`."""
+        return cls(params['dictionary'], detector_overrides, params['edge_refinement'], params['search'],
+                   params['search_bands'], params['verify_missed'], params['fit_centres'])
 
     def markers(self, image, t=0.0):
         """(ids (n,), corners (n, 4, 2) in pixels) of the markers in the image taken at `t` (s): a grey
@@ -132,13 +143,15 @@ class MarkerTracker(object):
             if self.regions is not None:
                 refined = self._detected_again(frame, ids, corners, refined)
             ids, corners = self._missed_found(frame, t, ids, refined)
+            if self.fit_centres and len(ids):
+                corners = self.patterns.centres_fitted(frame.convert(read_boxes(corners)), corners, ids)
         if self.regions is not None:
             self.regions.update(t, ids, corners)
         return ids, corners
 
     def _missed_found(self, frame, t, ids, corners):
         """`ids`, `corners` with the tags detection missed that are where they should be (verify_missed)."""
-        if self.patterns is None:
+        if not self.verify_missed:
             return ids, corners
         missed, predicted = self.regions.predicted(t, ids)
         if not len(missed):

@@ -29,11 +29,9 @@ BUMP_AT, SHIFT, YAW = 20.0, (0.005, -0.002, 0.0), math.radians(0.3)
 END = BUMP_AT + 10.0
 ALARM_WITHIN = 5.0         # s
 COLLECT = 60.0             # s of moving robots for the recalibration
-# Camera 1's per-camera p95 after it (m). With the board it is 0.5 mm; from the robots, its height kept,
-# 0.86 mm measured: most of its points come from camera 2, whose board calibration is 1.3 mm and 0.034°
-# off here (p95 1.2-1.3 mm of its own), and camera 1 takes that on (0.62 mm when camera 2's calibration
-# was 0.011° off; fitting the height too, camera 1 also takes on camera 2's scale error).
-P95 = 0.9e-3
+# Camera 1's per-camera p95 after it (m): the goal. Measured 0.24 mm (with the board, before the bump:
+# 0.23 mm); most of its points come from camera 2, whose own calibration it takes on.
+P95 = 0.7e-3
 
 
 def poses_and_truths(recorded, camera, since, until):

@@ -109,9 +109,10 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         if missed:
             print('  missed: %s' % '; '.join(missed[:10]))
         assert len(frames) > 30 and unmatched == 0
-        assert p95(positions) <= 1.5e-3      # the camera model (the similarity: centimetres on tilted cameras)
+        # The camera model (the similarity: centimetres on tilted cameras); measured 0.18-0.33 mm.
+        assert p95(positions) <= 0.5e-3
         # Through the Bayer mosaic and image_proc's demosaicing and resampling a 2.7 px cell now and then
         # reads wrong, even on clean images: the tracker's pattern test finds those tags (misses print
-        # above). Measured: yaw p95 0.24-0.47 deg, detection 0.999-1.000.
+        # above). Measured: yaw p95 0.24-0.47 deg, detection 0.998-1.000.
         assert math.degrees(p95(yaws)) <= 0.6
         assert rate > 0.97

@@ -51,11 +51,9 @@ class MarkerPatterns(object):
                 bits, np.ones((SAMPLES_PER_CELL, SAMPLES_PER_CELL), np.float32))
             for turn in range(4):
                 blurred = cv2.GaussianBlur(np.rot90(picture, -turn).copy(), (0, 0), BLUR_CELLS * SAMPLES_PER_CELL)
-                centred = blurred - blurred.mean()
-                norm = float(np.linalg.norm(centred))
-                patterns.append(centred.ravel() / norm)
+                patterns.append(_normalised(blurred.ravel()))
                 if turn == 0:       # d/dx, d/dy per cell of the normalised pattern
-                    dy, dx = np.gradient(centred / norm, 1.0 / SAMPLES_PER_CELL)
+                    dy, dx = np.gradient(patterns[-1].reshape(side, side), 1.0 / SAMPLES_PER_CELL)
                     gradients.append(np.stack([dx.ravel(), dy.ravel()], axis=-1))
         self.patterns = np.array(patterns, np.float32)            # (count · 4, samples)
         self.gradients = np.array(gradients, np.float32)          # (count, samples, 2)
@@ -64,14 +62,17 @@ class MarkerPatterns(object):
         self.samples = np.array([(x, y) for y in along for x in along], np.float32)
         self.samples_homogeneous = np.concatenate([self.samples, np.ones((len(self.samples), 1), np.float32)], axis=1)
 
-    def _homography(self, quad):
-        square = np.float32([[0, 0], [self.cells, 0], [self.cells, self.cells], [0, self.cells]])
-        return cv2.getPerspectiveTransform(square, np.float32(quad))
+    def _sampled_at(self, quads):
+        """(homographies (m, 3, 3) from the marker's own frame to the image, and the samples' image
+        x and y (m, samples) float32) of `quads` (m, 4, 2); NaN for a degenerate quad."""
+        homographies = _square_to_quads(quads) @ np.diag([1.0 / self.cells, 1.0 / self.cells, 1.0])
+        projected = np.matmul(self.samples_homogeneous, homographies.astype(np.float32).transpose(0, 2, 1))
+        with np.errstate(invalid='ignore', divide='ignore'):
+            return homographies, projected[..., 0] / projected[..., 2], projected[..., 1] / projected[..., 2]
 
     def _patch(self, grey, quad):
-        points = cv2.perspectiveTransform(self.samples[None], self._homography(quad))[0]
-        values = cv2.remap(grey, points[:, 0].reshape(1, -1), points[:, 1].reshape(1, -1), cv2.INTER_LINEAR,
-                           borderMode=cv2.BORDER_REPLICATE)
+        _, along_x, along_y = self._sampled_at(quad[None])
+        values = cv2.remap(grey, along_x, along_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         return _normalised(values.ravel().astype(np.float32))
 
     def centres_fitted(self, grey, quads, ids):
@@ -84,11 +85,9 @@ class MarkerPatterns(object):
         if not valid.any():
             return quads
         index = np.flatnonzero(valid)
-        homographies = _square_to_quads(quads[index]) @ np.diag([1.0 / self.cells, 1.0 / self.cells, 1.0])
-        projected = np.matmul(self.samples_homogeneous, homographies.astype(np.float32).transpose(0, 2, 1))
+        homographies, along_x, along_y = self._sampled_at(quads[index])
         middle = homographies @ np.array([self.cells / 2.0, self.cells / 2.0, 1.0])
         with np.errstate(invalid='ignore', divide='ignore'):      # a degenerate quad: NaN, not kept
-            along_x, along_y = projected[..., 0] / projected[..., 2], projected[..., 1] / projected[..., 2]
             # How the image moves per cell of the pattern, at the marker's centre.
             centre = middle[:, :2] / middle[:, 2:]
             jacobians = ((homographies[:, :2, :2] - centre[:, :, None] * homographies[:, 2, None, :2])

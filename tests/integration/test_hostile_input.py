@@ -278,7 +278,10 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
     covariance = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
     rng = np.random.default_rng(9)
 
+    real_stamps = []     # of the robots' frames sent: this process may not keep up 15 fps on a slow machine
+
     def real_frames(t):
+        real_stamps.append(t)
         stamp = ros.Time.from_sec(t)
         for i in range(3):
             poses = [(j,) + tuple(np.add(circling(j, t), rng.normal(0, 5e-4, 3))) for j in range(len(ROBOT_CENTRES))]
@@ -327,12 +330,14 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         assert max(errors) <= FUZZ_TOLERANCE, 'robot %d moved %.3f m by the fuzz' % (j, max(errors))
         assert all(math.isfinite(v) for m in messages for v in [m.pose.pose.orientation.z] + list(m.pose.covariance))
         stamps = [m.header.stamp.to_sec() for m in messages]
-        # Never silenced: the fusion answers each of the 15 fps frames; a loaded machine (1 400 messages a
-        # second sent from this process, competing for the same cores) may slow it, but no robot may go
+        # Never silenced: the fusion answers each of the robots' frames this process managed to send
+        # between its 1 400 fuzzed ones a second (15 fps, or fewer on a slow machine), and no robot goes
         # quiet for as long as a consumer takes it for lost.
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
-        print('robot %d: %.1f outputs a second during the attack' % (j, len(during) / (attack_end - attack_start - 2)))
-        assert len(during) >= 9 * (attack_end - attack_start - 2), 'robot %d: %d outputs' % (j, len(during))
+        frames_sent = sum(1 for t in real_stamps if attack_start + 1 <= t < attack_end - 1)
+        print('robot %d: %d outputs for %d frames sent during the attack (%.1f a second)'
+              % (j, len(during), frames_sent, len(during) / (attack_end - attack_start - 2)))
+        assert len(during) >= 0.8 * frames_sent, 'robot %d: %d outputs for %d frames' % (j, len(during), frames_sent)
         assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
                                            for m in recorded['/epuck_%d/odometry/filtered' % j])]

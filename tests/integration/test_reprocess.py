@@ -41,11 +41,33 @@ def keyed(messages, start=0):
             for tag, msgs in messages.items() for m in msgs if m.header.stamp.to_nsec() >= start}
 
 
-def within_both(live, again):
-    """`live` and `again` ({(tag, stamp ns): pose}) without the poses stamped after either's last: the
-    recording stops with frames in it whose fused poses came after the stop, which a re-fusion makes."""
-    end = min(max(k[1] for k in live), max(k[1] for k in again))
+def within_both(live, again, before):
+    """`live` and `again` ({(tag, stamp ns): pose}) without the poses stamped from `before` (ns) on or
+    after either's last: the recording stops with frames in it whose fused poses came after the stop,
+    which a re-fusion makes."""
+    end = min(max(k[1] for k in live), max(k[1] for k in again), before - 1)
     return ({k: v for k, v in live.items() if k[1] <= end}, {k: v for k, v in again.items() if k[1] <= end})
+
+
+def reproducible_before(path, start):
+    """The stamp (ns) from which on the fused poses of the summary bag at `path` cannot be made again
+    exactly: rosbag stops recording one topic after another, so at the end the fusion's record of its
+    ticks may name frames (stamped from `start` on) that the bag lacks, or the bag hold frames the
+    record lacks. The earliest of those, and of every frame taken at the tick that took the first
+    missing one or later (a pose fused at a tick is stamped no earlier than the frames it took)."""
+    import rosbag
+    from tycho_recorder.reprocess import read_ticks
+    with rosbag.Bag(path) as bag:
+        ticks, taken = read_ticks(bag)
+        in_bag = {name: {msg.header.stamp.to_nsec() for _, msg, _ in
+                         bag.read_messages(topics=['/%s/tracker/marker_corners' % name])} for name in CAMERAS}
+    first_tick, unrecorded = len(ticks), []
+    for name in CAMERAS:
+        took = taken.get(name, {})
+        first_tick = min([first_tick] + [index for stamp, index in took.items() if stamp >= start and stamp not in in_bag[name]])
+        unrecorded += [stamp for stamp in in_bag[name] if stamp >= start and stamp not in took]
+    later = [stamp for took in taken.values() for stamp, index in took.items() if index >= first_tick]
+    return min(later + unrecorded + [math.inf])
 
 
 def first_frame(path):
@@ -164,13 +186,15 @@ def test_a_recording_fused_again_with_its_calibration_and_with_a_corrected_one(l
         common = set(live) & set(again)
         assert len(common) >= 0.99 * max(len(live), len(again)), name
         assert max(max(abs(a - b) for a, b in zip(live[k], again[k])) for k in common) < 1e-9, name
-    live, again = within_both(keyed(recorded_fused, start), keyed(fused, start))
+    every_live = keyed(recorded_fused, start)
+    live, again = within_both(every_live, keyed(fused, start), reproducible_before(bag, start))
     common = sorted(set(live) & set(again))
     assert len(common) >= 0.99 * max(len(live), len(again))
     differences = np.array([math.hypot(live[k][0] - again[k][0], live[k][1] - again[k][1]) for k in common])
-    print('re-fused with the calibration in force: %d of %d recorded poses, %.2f %% within 0.1 mm, p99 %.3f mm, max '
-          '%.3f mm' % (len(common), len(live), 100.0 * np.mean(differences <= 1e-4), np.percentile(differences, 99) * 1e3,
-                       differences.max() * 1e3))
+    print('re-fused with the calibration in force: %d of %d recorded poses (%d at the end left out), %.2f %% within '
+          '0.1 mm, p99 %.3f mm, max %.3f mm' % (len(common), len(live), len(every_live) - len(live),
+                                                100.0 * np.mean(differences <= 1e-4),
+                                                np.percentile(differences, 99) * 1e3, differences.max() * 1e3))
     assert differences.max() <= 1e-4
     recorded_calibration = yaml.safe_load(calibrations['/camera_1/calibration'][0].yaml)
     assert recorded_calibration['camera_pose']['position'] == yaml.safe_load(

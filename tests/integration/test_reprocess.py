@@ -234,7 +234,12 @@ def test_a_recording_fused_again_by_the_fusion_nodes_fed_by_a_play(launch, exper
     print('%s fed by a play: %d of %d recorded poses at their stamps, differences median %.4f mm, p99 %.3f mm; '
           'fused RMSE %.2f mm (recorded %.2f mm)' % (fusion, len(common), len(live), np.median(differences) * 1e3,
                                                    np.percentile(differences, 99) * 1e3, rmse, before_rmse))
-    assert abs(rmse - before_rmse) < 0.2 * before_rmse       # the same calibration (camera 1 off): the same poses
+    # The same calibration (camera 1 off): about the same poses. Not to the bit: live, a loaded machine's
+    # fusion takes a camera's frame that came more than max_wait late at a tick of its own, while the play
+    # delivers each frame at the tick that took it, where it may join its stamp's other frames; with
+    # camera 1 5 mm off that moves the fused RMSE by a fifth (1.56 → 1.89 mm on the CI machine). The right
+    # calibration gives a tenth of it (0.15 mm).
+    assert abs(rmse - before_rmse) < 0.5 * before_rmse
     if fusion == 'builtin':     # the node itself, on other ticks: a frame fused a tick earlier or later
         assert len(common) >= 0.97 * len(live) and np.median(differences) < 1e-5
 

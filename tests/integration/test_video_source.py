@@ -48,9 +48,10 @@ def test_a_video_of_a_simulated_run_tracks_as_the_run(ros, launch, calibration_d
     video_dir = str(tmp_path)
     common = dict(fusion='none', search='full', calibration_dir=calibration_dir, robot_count=12, seed=4)
     recorder = TopicRecorder(ros, {CORNERS: MarkerCorners})
-    # Slow, for the three video writers (FFV1 of 1620 × 1220 colour frames) to keep most frames.
-    live = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', video_dir=video_dir,
-                        use_sim_time='true', real_time_factor=0.1, **common)
+    # Camera 2's pipeline alone, slow, for its video writer (FFV1 of 1620 × 1220 colour frames) to keep
+    # most frames.
+    live = launch.start('tycho_launchers', 'multi_camera.launch', camera='sim', video_dir=video_dir, cameras='camera_2',
+                        use_sim_time='true', real_time_factor=0.3, **common)
     recorder.wait_until(lambda m: len(m[CORNERS]) >= FRAMES, 240, '%d frames tracked live' % FRAMES)
     stop_group(live)
     live_frames = detections(recorder.stop()[CORNERS])

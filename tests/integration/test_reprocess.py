@@ -20,6 +20,7 @@ pytestmark = pytest.mark.integration
 ROBOTS = 8
 CAMERAS = ['camera_%d' % i for i in range(3)]
 SHIFT = 0.005      # m: camera 1's calibration is this far off in x
+CORNERS = '/%s/tracker/marker_corners'   # a camera's tracker frames, as the summary bag holds them
 
 
 def bag_odometry(path):
@@ -60,7 +61,7 @@ def reproducible_before(path, start):
     with rosbag.Bag(path) as bag:
         ticks, taken = read_ticks(bag)
         in_bag = {name: {msg.header.stamp.to_nsec() for _, msg, _ in
-                         bag.read_messages(topics=['/%s/tracker/marker_corners' % name])} for name in CAMERAS}
+                         bag.read_messages(topics=[CORNERS % name])} for name in CAMERAS}
     first_tick, unrecorded = len(ticks), []
     for name in CAMERAS:
         took = taken.get(name, {})
@@ -75,7 +76,7 @@ def first_frame(path):
     import rosbag
     firsts = {}
     with rosbag.Bag(path) as bag:
-        for topic, msg, _ in bag.read_messages(topics=['/%s/tracker/marker_corners' % name for name in CAMERAS]):
+        for topic, msg, _ in bag.read_messages(topics=[CORNERS % name for name in CAMERAS]):
             firsts.setdefault(topic, msg.header.stamp.to_nsec())
     return max(firsts.values())
 
@@ -270,7 +271,7 @@ def test_camera_2_tracked_again_from_the_video_bag(launch, calibration_dir, expe
     assert len(common) >= 0.9 * len(live) and np.median(differences) < 1e-4
     assert accuracy_now['camera_2'] < 1.5 and fused_rmse < 0.8
     with rosbag.Bag(output) as new:
-        assert new.get_message_count('/camera_2/tracker/marker_corners') == len(filmed)
+        assert new.get_message_count(CORNERS % 'camera_2') == len(filmed)
 
 
 def test_a_bag_that_cannot_be_reprocessed_is_one_line(launch, tmp_path):

@@ -20,6 +20,7 @@ def scripts():
 def test_the_readme_lists_every_benchmark():
     with open(os.path.join(WORKSPACE, 'README.md')) as stream:
         listed = set(re.findall(r'^\| `(tests/benchmarks/[\w.]+)` \|', stream.read(), re.MULTILINE))
-    assert scripts(), 'no benchmark found in %s' % BENCHMARKS
-    assert not scripts() - listed, 'the README\'s benchmark table lacks %s' % sorted(scripts() - listed)
-    assert not listed - scripts(), 'the README lists benchmarks that are not there: %s' % sorted(listed - scripts())
+    found = scripts()
+    assert found, 'no benchmark found in %s' % BENCHMARKS
+    assert not found - listed, 'the README\'s benchmark table lacks %s' % sorted(found - listed)
+    assert not listed - found, 'the README lists benchmarks that are not there: %s' % sorted(listed - found)

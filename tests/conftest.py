@@ -15,6 +15,7 @@ sys.path.insert(0, os.path.join(WORKSPACE, 'tests'))
 
 from ros_helpers import clear_parameters, forget_dead_nodes  # noqa: E402
 from tycho_common.processes import Launches, start_roscore, stop_group  # noqa: E402
+from tycho_sim.arena import load_layout  # noqa: E402
 from tycho_sim.world import DEFAULT_BOARD_POSE  # noqa: E402
 
 
@@ -116,6 +117,13 @@ def calibrate_sim(roscore, ros, ros_home, tmp_path_factory, camera_output):
     finally:
         launches.stop_all()
         clear_parameters(ros)
+    _, cameras = load_layout()
+    missing = [c.name for c in cameras if not os.path.exists(os.path.join(directory, '%s_transformer.yaml' % c.name))]
+    if missing:
+        with open(process.log_path, errors='replace') as stream:
+            tail = ''.join(stream.readlines()[-60:])
+        pytest.fail('transformer_calibration.launch camera_output:=%s ended without calibrating %s; the end of %s:\n%s'
+                    % (camera_output, ', '.join(missing), process.log_path, tail))
     return directory
 
 

@@ -13,9 +13,12 @@ from tycho_common.probe import TopicRecorder
 from tycho_sim.arena import load_layout, transformer_calibration_for
 from tycho_sim.evaluation import camera_errors, detection_tally, p95, truth_by_stamp
 from tycho_sim.world import TAG_HEIGHT, arena_to_world, marker_corners_world
-from tycho_common.positions import frame_of_message, usable_markers
+from tycho_common.params import read_params
+from tycho_common.positions import frame_of_message
 from tycho_tracker.regions import frames_to_find
 from tycho_tracker.tracker import DEFAULTS
+from tycho_transformer.calibration import read_calibration_file
+from tycho_transformer.transformer import TRANSFORMER_PARAMS, FrameTransformer, camera_geometry
 
 pytestmark = pytest.mark.integration
 
@@ -44,6 +47,13 @@ def test_calibration_writes_the_three_files_and_matches_the_true_geometry(calibr
                              fitted['camera_pose']['fit']))
         assert angle_error < 0.1 and scale_error < 0.001
         assert position_error < 2e-3 and turn < 0.05
+
+
+def transformer_of(calibration_file):
+    """The transformer's computation with the launch files' parameters and this calibration."""
+    params = read_params(TRANSFORMER_PARAMS, lambda name, default: default)
+    values, source = read_calibration_file(calibration_file)
+    return FrameTransformer(params, camera_geometry(values, source, params))
 
 
 @pytest.mark.parametrize('realism', ['clean', 'default'])
@@ -81,16 +91,18 @@ def test_every_tag_in_view_is_reported_accurately(calibration_dir, ros, launch, 
         # whose odometry may have arrived before the recording was cleared or after it stopped.
         frames = [frame_of_message(m)[0] for m in recorded['/%s/tracker/marker_corners' % camera.name]][10:-10]
         reports = [(ros.Time(frame.secs, frame.nsecs), set(frame.ids.tolist())) for frame in frames]
+        transformer = transformer_of(os.path.join(calibration_dir, '%s_transformer.yaml' % camera.name))
         held, previous = 0, set()
         for frame, (stamp, seen) in zip(frames, reports):
             if stamp not in truths:
                 continue
-            # The detector also decodes patterns inside tags as other IDs, and finds markers with a
-            # corner just beyond the image's edge: the transformer refuses both. It holds a tag back
-            # in the first frame it enters the view (confirmation: two of three frames); from the
-            # second on it publishes every tag the tracker saw whole.
-            whole = set(usable_markers(frame, camera.width, camera.height)[0].ids.tolist())
-            tags, out = whole & set(truths[stamp]), published.get(stamp, set())
+            # The detector also decodes patterns inside tags as other IDs, misreads a tag now and then as
+            # one also in view, and finds markers with a corner just beyond the image's edge: the
+            # transformer refuses those (its checks of each frame). It holds a tag back in the first
+            # frame it enters the view (confirmation: two of three frames); from the second on it
+            # publishes every tag that passed the checks.
+            checked = {pose.tag_id for pose in transformer.checked_poses(frame, (camera.width, camera.height))[0]}
+            tags, out = checked & set(truths[stamp]), published.get(stamp, set())
             assert out <= tags, 'published, not a tag the tracker saw: %s' % (out - tags)
             assert tags & previous <= out, 'tracked twice, not published: %s' % ((tags & previous) - out)
             held += len(tags - out)

@@ -1,21 +1,33 @@
 """tycho_common: the supervisor's bookkeeping, the newest-message worker, parameters, files, logs."""
 import pytest
-from tycho_common.supervisor import DONE, EXITED, CalibrationWatch
+from tycho_common.supervisor import DONE, EXITED, RUNNING, SILENT_ROUNDS, CalibrationWatch
 
 
 def test_done_when_every_camera_reports_false_or_exits():
     watch = CalibrationWatch(['camera_0', 'camera_1'])
     assert not watch.finished
-    watch.on_presence('camera_0', False)          # not started yet: still waiting
+    watch.on_presence('camera_0', False, False)   # not started yet: still waiting
     assert not watch.finished
     watch.on_alive('camera_0', True)
     watch.on_presence('camera_1', True)
     watch.on_alive('camera_0', False)
     assert watch.state['camera_0'] == DONE and not watch.finished
-    watch.on_presence('camera_1', False)          # its final alive=false was lost
+    watch.on_presence('camera_1', False, False)   # it exited; its final alive=false was lost
     assert watch.state['camera_1'] == EXITED and watch.finished
     watch.on_alive('camera_1', True)              # a stale message changes nothing
     assert watch.finished
+
+
+def test_a_calibrator_that_leaves_pings_unanswered_is_gone_only_when_it_keeps_silent():
+    watch = CalibrationWatch(['camera_0'])
+    watch.on_presence('camera_0', True)
+    for _ in range(SILENT_ROUNDS - 1):            # a busy machine: a ping or two unanswered
+        watch.on_presence('camera_0', True, False)
+    watch.on_presence('camera_0', True)
+    assert watch.state['camera_0'] == RUNNING
+    for _ in range(SILENT_ROUNDS):                # crashed: still registered, never answering
+        watch.on_presence('camera_0', True, False)
+    assert watch.state['camera_0'] == EXITED and watch.finished
 
 
 def test_latest_slot_keeps_the_newest_and_counts_the_dropped():

@@ -51,10 +51,11 @@ def release_freed_memory():
 
 class OversizeTrim(object):
     """seen(size) for each message received: for `linger` s after one of more than `threshold` bytes,
-    the free memory goes back to the kernel at most once every `period` s, at the next messages (the
-    large one's buffers are freed after it, and a connection's partial one when it closes)."""
+    the free memory goes back to the kernel at most once every `period` s, at the next messages. The
+    large one's buffers are freed after it, and a connection's partial one only when it closes, which
+    on a loaded machine may come many seconds after the last whole message."""
 
-    def __init__(self, threshold=MMAP_THRESHOLD, linger=5.0, period=1.0, release=release_freed_memory,
+    def __init__(self, threshold=MMAP_THRESHOLD, linger=30.0, period=1.0, release=release_freed_memory,
                  clock=time.monotonic):
         self.threshold, self.linger, self.period = threshold, linger, period
         self.release, self.clock = release, clock

@@ -3,11 +3,14 @@
 Each camera's calibrator publishes `/<camera>/alive` (std_msgs/Bool): true while it works, false once
 done. The supervisor ends (and, being a required node, ends the whole launch) when every camera is
 finished: its last `alive` was false, or its calibrator has exited (a lost final message, a crash),
-or after a timeout.
+or after a timeout. A calibrator that exits unregisters; one still registered is taken for gone only
+after it has left SILENT_ROUNDS pings in a row unanswered (a crash leaves its registration behind,
+and a busy machine may leave one ping unanswered).
 """
 import time
 
 WAITING, RUNNING, DONE, EXITED = 'waiting', 'running', 'done', 'exited'
+SILENT_ROUNDS = 3
 
 
 class CalibrationWatch(object):
@@ -15,17 +18,21 @@ class CalibrationWatch(object):
 
     def __init__(self, cameras):
         self.state = {camera: WAITING for camera in cameras}
+        self.silent = {camera: 0 for camera in cameras}         # pings unanswered in a row
 
     def on_alive(self, camera, alive):
         if self.state[camera] in (WAITING, RUNNING):
             self.state[camera] = RUNNING if alive else DONE
 
-    def on_presence(self, camera, present):
-        """`present`: whether a live node publishes the camera's alive topic right now."""
-        if present and self.state[camera] == WAITING:
+    def on_presence(self, camera, registered, answering=True):
+        """`registered`: whether a node publishes the camera's alive topic at the master; `answering`:
+        whether that node answered a ping."""
+        if self.state[camera] == WAITING and registered and answering:
             self.state[camera] = RUNNING
-        elif not present and self.state[camera] == RUNNING:
-            self.state[camera] = EXITED
+        elif self.state[camera] == RUNNING:
+            self.silent[camera] = 0 if registered and answering else self.silent[camera] + 1
+            if not registered or self.silent[camera] >= SILENT_ROUNDS:
+                self.state[camera] = EXITED
 
     @property
     def finished(self):
@@ -60,15 +67,19 @@ def run_supervisor(label):
                          lambda msg, cam=camera: watch.on_alive(cam, msg.data), queue_size=10)
     master = rosgraph.Master(rospy.get_name())
     start = time.monotonic()
-    while not rospy.is_shutdown() and not watch.finished:
+    def presence():
+        """{camera: (registered, answering)}, or None when the master did not answer (a busy machine:
+        rosnode's ping times out the master's lookup too)."""
         try:
             publishers = dict(master.getSystemState()[0])
+            return {camera: (bool(nodes), any(rosnode.rosnode_ping(n, max_count=1) for n in nodes))
+                    for camera, nodes in ((c, publishers.get('/%s/alive' % c, [])) for c in cameras)}
         except Exception:
-            publishers = None
-        if publishers is not None:
-            for camera in cameras:
-                nodes = publishers.get('/%s/alive' % camera, [])
-                watch.on_presence(camera, any(rosnode.rosnode_ping(n, max_count=1) for n in nodes))
+            return None
+
+    while not rospy.is_shutdown() and not watch.finished:
+        for camera, (registered, answering) in (presence() or {}).items():
+            watch.on_presence(camera, registered, answering)
         if params['timeout'] and time.monotonic() - start > params['timeout']:
             rospy.logerr('%s: gave up after %g s (%s)', label, params['timeout'], watch.summary())
             raise SystemExit(1)

@@ -73,11 +73,16 @@ class FrameTransformer(object):
         self.confirmation = IdConfirmation.from_params(params)
         self.noise = CornerNoise.from_params(params)
 
+    def checked_poses(self, frame, image_size, geometry=None):
+        """(poses, problems) of a PositionsFrame: the tag poses that pass every check of one frame,
+        before the confirmation across frames."""
+        return frame_poses(frame, (geometry or self.geometry).camera, self.dictionary_size, image_size,
+                           self.yaw_estimate, self.tag_size)
+
     def poses(self, frame, image_size):
         """FramePoses of a PositionsFrame from an image of `image_size` (width, height)."""
         geometry = self.geometry     # one calibration for the whole frame, whatever replaces it meanwhile
-        poses, problems = frame_poses(frame, geometry.camera, self.dictionary_size, image_size,
-                                      self.yaw_estimate, self.tag_size)
+        poses, problems = self.checked_poses(frame, image_size, geometry)
         stamp = frame.secs + frame.nsecs / 1e9
         # The markers that became poses: their IDs are unique in the frame.
         self.noise.add(stamp, frame.corners[np.isin(frame.ids, [p.tag_id for p in poses])])

@@ -332,13 +332,16 @@ def test_fusion_survives_fuzzed_frames(ros, launch):
         stamps = [m.header.stamp.to_sec() for m in messages]
         # Never silenced: the fusion answers each of the robots' frames this process managed to send
         # between its 1 400 fuzzed ones a second (15 fps, or fewer on a slow machine), and no robot goes
-        # quiet for as long as a consumer takes it for lost.
+        # quiet for as long as a consumer takes it for lost (unless this process itself stalled longer).
         during = [t for t in stamps if attack_start + 1 <= t < attack_end - 1]
-        frames_sent = sum(1 for t in real_stamps if attack_start + 1 <= t < attack_end - 1)
+        frames_sent = [t for t in real_stamps if attack_start + 1 <= t < attack_end - 1]
         print('robot %d: %d outputs for %d frames sent during the attack (%.1f a second)'
-              % (j, len(during), frames_sent, len(during) / (attack_end - attack_start - 2)))
-        assert len(during) >= 0.8 * frames_sent, 'robot %d: %d outputs for %d frames' % (j, len(during), frames_sent)
-        assert max(np.diff(during)) < STALE_TIMEOUT, 'robot %d silent for %.2f s' % (j, max(np.diff(during)))
+              % (j, len(during), len(frames_sent), len(during) / (attack_end - attack_start - 2)))
+        assert len(during) >= 0.8 * len(frames_sent), 'robot %d: %d outputs for %d frames' % (
+            j, len(during), len(frames_sent))
+        silent, unsent = max(np.diff(during)), max(np.diff(frames_sent))
+        assert silent < max(STALE_TIMEOUT, unsent + 0.2), 'robot %d silent for %.2f s (frames sent at most %.2f s ' \
+            'apart)' % (j, silent, unsent)
     late = [j for j in range(5, 50) if any(m.header.stamp.to_sec() > attack_end + FORGET_TIMEOUT + 0.5
                                            for m in recorded['/epuck_%d/odometry/filtered' % j])]
     assert not late, 'IDs sent only by the fuzz still published: %s' % late

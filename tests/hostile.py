@@ -226,7 +226,10 @@ class ScriptedPublisher(object):
         connection, _ = self.data.accept()
         length = int.from_bytes(connection.recv(4), 'little')
         while length > 0:
-            length -= len(connection.recv(length))
+            part = connection.recv(length)
+            if not part:
+                return                      # the subscriber hung up before its whole header
+            length -= len(part)
         connection.sendall(self.header)
         self.connection = connection
         try:
@@ -240,6 +243,16 @@ class ScriptedPublisher(object):
                 time.sleep(self.interval)   # a publisher's pace, on wall time
         except OSError:
             pass                            # the subscriber hung up
+
+    def wait_sending(self, timeout=60.0):
+        """Until its first message has gone out. The master tells the subscriber of this publisher in its
+        own time: three threads send its notifications, each waiting without a timeout on the node it
+        calls (one still ending after the test before, say)."""
+        deadline = time.time() + timeout
+        while not self.sent:
+            assert time.time() < deadline, ('%s: no subscriber connected within %g s (the master\'s '
+                                            'publisherUpdate)' % (self.caller_id, timeout))
+            time.sleep(0.05)
 
     def thread_alive(self):
         """Whether it is still sending its messages."""

@@ -32,6 +32,7 @@ def test_nodes_survive_bad_input(ros, launch, tmp_path):
     ahead = UInt32MultiArray(data=[ros.Time.now().secs + 86400, 0] + EXAMPLE_MESSAGE)
     stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_0/tracker/positions_stamped', UInt32MultiArray._type,
                               UInt32MultiArray._md5sum, [serialised(ahead)], caller_id='/stray')
+    stray.wait_sending()
     wait_for_log(process.log_path, 'ahead of this node\'s clock', 20)
     recorder = TopicRecorder(ros, {'/camera_0/epuck_7/odom': Odometry,
                                    '/camera_0/tracker/positions_stamped': UInt32MultiArray,

@@ -134,6 +134,7 @@ def run_intruder(process, intruder, says, timeout):
     """Until the fusion's log `says` it noticed `intruder` (a ScriptedPublisher) and it sent all it
     had; then it is gone."""
     try:
+        intruder.wait_sending()
         wait_for_log(process.log_path, says, 20)
         wait_for(lambda: not intruder.thread_alive(), timeout, 'the intruder to finish')
     finally:
@@ -176,6 +177,7 @@ def test_a_silent_publisher_does_not_lock_out_a_restarted_transformer(ros, launc
         rng = np.random.default_rng(7)
         stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_2/tag_poses', TagPoses._type, TagPoses._md5sum,
                                   lambda: [serialised(frame_message(ros, time.time(), [0], rng))], caller_id='/stray')
+        stray.wait_sending()
         wait_for_log(process.log_path, 'now taking /camera_2/tag_poses from /stray', 20)
         # Camera 2's transformer comes back, now also seeing robot 3 (which no other camera sees).
         back = time.time()
@@ -306,6 +308,7 @@ def test_a_stray_that_speaks_first_off_the_clock_does_not_hold_a_camera(ros, lau
     ahead = frame_message(ros, time.time() + 86400, range(ROBOTS), np.random.default_rng(1))
     stray = ScriptedPublisher(rosgraph.get_master_uri(), '/camera_2/tag_poses', TagPoses._type, TagPoses._md5sum,
                               [serialised(ahead)], caller_id='/stray')
+    stray.wait_sending()
     wait_for_log(process.log_path, 'ahead of this node\'s clock', 20)
     cameras = Cameras(ros, {2: list(range(ROBOTS))})
     try:

@@ -11,6 +11,8 @@ from xmlrpc.server import SimpleXMLRPCServer
 
 import numpy as np
 
+from ros_helpers import wait_for
+
 UINT32_MAX = 2 ** 32 - 1
 DAY = 86400
 YEAR_2100 = 4102444800
@@ -246,13 +248,8 @@ class ScriptedPublisher(object):
 
     def wait_sending(self, timeout=60.0):
         """Until its first message has gone out. The master tells the subscriber of this publisher in its
-        own time: three threads send its notifications, each waiting without a timeout on the node it
-        calls (one still ending after the test before, say)."""
-        deadline = time.time() + timeout
-        while not self.sent:
-            assert time.time() < deadline, ('%s: no subscriber connected within %g s (the master\'s '
-                                            'publisherUpdate)' % (self.caller_id, timeout))
-            time.sleep(0.05)
+        own time: three threads send its notifications, each waiting without a timeout on the node it calls."""
+        wait_for(lambda: self.sent, timeout, "%s's first subscriber (the master's publisherUpdate)" % self.caller_id)
 
     def thread_alive(self):
         """Whether it is still sending its messages."""
